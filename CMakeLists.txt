@@ -36,6 +36,7 @@ if(KICKSCOPE_SANITIZE)
 endif()
 
 add_subdirectory(src)
+add_subdirectory(probes)
 add_subdirectory(bench)
 
 include(CTest)

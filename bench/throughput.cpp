@@ -7,10 +7,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <string>
 #include <vector>
 
+#include "bench_options.h"
 #include "scene/scene.h"
 #include "stepper/simulation.h"
 
@@ -20,11 +20,6 @@ struct Variant {
   std::string name;
   std::vector<std::string> overrides;
 };
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
 
 double particle_steps_per_second(const ks::Scene& scene, int threads, int warmup, int steps) {
   omp_set_num_threads(threads);
@@ -41,16 +36,9 @@ double particle_steps_per_second(const ks::Scene& scene, int threads, int warmup
 }  // namespace
 
 int main(int argc, char** argv) {
-  int steps = 1000, repeats = 5;
-  std::vector<std::string> extra;
-  for (int a = 1; a < argc; ++a) {
-    if (!std::strcmp(argv[a], "--steps") && a + 1 < argc)
-      steps = std::stoi(argv[++a]);
-    else if (!std::strcmp(argv[a], "--repeats") && a + 1 < argc)
-      repeats = std::stoi(argv[++a]);
-    else if (!std::strcmp(argv[a], "--set") && a + 1 < argc)
-      extra.push_back(argv[++a]);
-  }
+  const ks_bench::Options options = ks_bench::parse_options(argc, argv, 1000);
+  const int steps = options.steps, repeats = options.repeats;
+  const std::vector<std::string>& extra = options.overrides;
   const std::vector<Variant> variants = {
       {"bspline2 apic usl J (default)", {}},
       {"bspline2 apic usl J inviscid", {"materials.water.viscosity=0"}},
@@ -83,8 +71,8 @@ int main(int argc, char** argv) {
     }
     const ks::Simulation<2> sim(scene);
     const ks::MemoryUse memory = sim.memory_use();
-    fmt::print("{:<40} {:>14.2f} {:>14.2f} {:>8.2f} {:>10.0f}\n", variant.name, median(one) / 1e6,
-               median(two) / 1e6, median(two) / median(one),
+    fmt::print("{:<40} {:>14.2f} {:>14.2f} {:>8.2f} {:>10.0f}\n", variant.name, ks_bench::median(one) / 1e6,
+               ks_bench::median(two) / 1e6, ks_bench::median(two) / ks_bench::median(one),
                static_cast<double>(memory.particle_bytes) / sim.particles().size());
   }
   const ks::Simulation<2> sim(ks::load_scene(std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json"));

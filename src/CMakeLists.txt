@@ -6,7 +6,6 @@ add_library(kickscope_engine
   io/summary.cpp
   stepper/simulation_2d.cpp
   stepper/simulation_3d.cpp
-  run/run_case.cpp
 )
 target_include_directories(kickscope_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(kickscope_engine
@@ -14,5 +13,9 @@ target_link_libraries(kickscope_engine
          ${HDF5_LIBRARIES} PkgConfig::XXHASH kickscope_warnings)
 target_compile_definitions(kickscope_engine PUBLIC KICKSCOPE_VERSION="${PROJECT_VERSION}" ${HDF5_DEFINITIONS})
 
+# The run loop: the engine with its observers (probes/) and the output files.
+add_library(kickscope_run run/run_case.cpp)
+target_link_libraries(kickscope_run PUBLIC kickscope_engine kickscope_probes)
+
 add_executable(kickscope cli/main.cpp)
-target_link_libraries(kickscope PRIVATE kickscope_engine CLI11::CLI11)
+target_link_libraries(kickscope PRIVATE kickscope_run CLI11::CLI11)

@@ -287,6 +287,7 @@ ks::Particles<Dim> particles_anywhere(std::uint64_t seed) {
     ks::Mat<Dim> F = ks::Mat<Dim>::Identity();
     for (int d = 0; d < Dim; ++d) F.col(d) += random_vec<Dim>(rng, -0.1, 0.1);
     particles.deformation_gradient.push_back(F);
+    particles.observed_deformation_gradient.push_back(F.transpose());
     particles.J[p] = F.determinant();
     particles.velocity_gradient.push_back(ks::Mat<Dim>::Zero());
   }
@@ -389,11 +390,15 @@ ks::Particles<Dim> reference_g2p(const Kernel& kernel, const ks::G2PFields<Dim>&
     if (Parts.deformation) {
       const ks::Mat<Dim> A = dt * sums.L, I = ks::Mat<Dim>::Identity();
       ks::Mat<Dim>& F = particles.deformation_gradient[p];
-      if (Kind == ks::DeformationKind::J) particles.J[p] *= 1.0 + A.trace();
+      if (Kind == ks::DeformationKind::J) {
+        particles.J[p] *= 1.0 + A.trace();
+        if (fields.observed_F)
+          particles.observed_deformation_gradient[p] = (I + A) * particles.observed_deformation_gradient[p];
+      }
       if (Kind == ks::DeformationKind::F) F = (I + A) * F;
       if (Kind == ks::DeformationKind::F_exp2) F = (I + A + 0.5 * A * A) * F;
       if (Kind != ks::DeformationKind::J) particles.J[p] = F.determinant();
-      if (fields.store_velocity_gradient) particles.velocity_gradient[p] = sums.L;
+      if (fields.velocity_gradient) particles.velocity_gradient[p] = sums.L;
     }
   }
   return particles;
@@ -418,7 +423,8 @@ void check_g2p_matches_reference(const Kernel& kernel, bool deformation_from_mot
   fields.subtract = &grid.velocity;
   fields.deformation = deformation_from_motion ? &grid.velocity_new : &grid.velocity_aux;
   fields.flip_weight = 0.97;
-  fields.store_velocity_gradient = true;
+  fields.velocity_gradient = &particles.velocity_gradient;
+  fields.observed_F = &particles.observed_deformation_gradient;
   constexpr double dt = 0.01;  // s: dt |L| ~ 0.1, so that the A^2 term of F_exp2 matters
 
   const ks::Particles<Dim> expected = reference_g2p<Rule, Kind, Parts>(kernel, fields, dt, grid, particles);
@@ -431,6 +437,7 @@ void check_g2p_matches_reference(const Kernel& kernel, bool deformation_from_mot
     check_close(particles.position[p], expected.position[p], box);
     CHECK(particles.J[p] == Approx(expected.J[p]).margin(relative_round_off));
     check_close(particles.deformation_gradient[p], expected.deformation_gradient[p], 1.0);
+    check_close(particles.observed_deformation_gradient[p], expected.observed_deformation_gradient[p], 1.0);
     check_close(particles.velocity_gradient[p], expected.velocity_gradient[p], 1.0 / h);
   }
 }

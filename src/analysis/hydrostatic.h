@@ -9,7 +9,7 @@
 // Exact for fluid at rest in layers; the vertical axis is the last one.
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <limits>
 #include <vector>
 
 #include "core/fast_floor.h"
@@ -21,32 +21,50 @@ template <int Dim>
 std::vector<double> column_weight_pressure(const Particles<Dim>& particles, double cell_size, double layer,
                                            double gravity) {
   const std::size_t n = particles.size();
-  // Columns keyed by their horizontal cell indices; an ordered map keeps the result deterministic.
-  std::map<std::vector<int>, std::vector<std::size_t>> columns;
+  // Columns by their horizontal cell indices, numbered over the box the particles span; a stable
+  // counting sort puts each column's particles together, in array order (deterministic).
+  std::vector<int> column(n);
+  IVec<Dim> lo = IVec<Dim>::Constant(std::numeric_limits<int>::max()), hi = -lo;
+  for (std::size_t p = 0; p < n; ++p)
+    for (int d = 0; d + 1 < Dim; ++d) {
+      const int c = fast_floor(particles.position[p][d] / cell_size);
+      lo[d] = std::min(lo[d], c), hi[d] = std::max(hi[d], c);
+    }
+  std::size_t columns = 1;
+  for (int d = 0; d + 1 < Dim; ++d) columns *= static_cast<std::size_t>(n > 0 ? hi[d] - lo[d] + 1 : 0);
+  std::vector<std::size_t> start(columns + 1, 0);
   for (std::size_t p = 0; p < n; ++p) {
-    std::vector<int> key(Dim - 1);
-    for (int d = 0; d + 1 < Dim; ++d) key[d] = fast_floor(particles.position[p][d] / cell_size);
-    columns[key].push_back(p);
+    std::size_t index = 0, stride = 1;
+    for (int d = 0; d + 1 < Dim; ++d) {
+      index += (fast_floor(particles.position[p][d] / cell_size) - lo[d]) * stride;
+      stride *= hi[d] - lo[d] + 1;
+    }
+    column[p] = static_cast<int>(index);
+    ++start[index + 1];
   }
+  for (std::size_t c = 0; c < columns; ++c) start[c + 1] += start[c];
+  std::vector<std::size_t> members(n), fill(start.begin(), start.end() - 1);
+  for (std::size_t p = 0; p < n; ++p) members[fill[column[p]]++] = p;
+
   const double area = std::pow(cell_size, Dim - 1);
   auto height = [&](std::size_t p) { return particles.position[p][Dim - 1]; };
-  std::vector<double> pressure(n, 0.0);
-  for (auto& [key, members] : columns) {
-    std::sort(members.begin(), members.end(),
-              [&](std::size_t a, std::size_t b) { return height(a) > height(b); });
-    // mass_above[k]: the mass of members[0..k), all at least as high as members[k].
-    std::vector<double> mass_above(members.size() + 1, 0.0);
-    for (std::size_t k = 0; k < members.size(); ++k)
-      mass_above[k + 1] = mass_above[k] + particles.mass[members[k]];
+  std::vector<double> pressure(n, 0.0), mass_above;
+  for (std::size_t c = 0; c < columns; ++c) {
+    const auto first = members.begin() + start[c], last = members.begin() + start[c + 1];
+    std::stable_sort(first, last, [&](std::size_t a, std::size_t b) { return height(a) > height(b); });
+    const std::size_t count = static_cast<std::size_t>(last - first);
+    // mass_above[k]: the mass of the column's first k particles, all at least as high as the k-th.
+    mass_above.assign(count + 1, 0.0);
+    for (std::size_t k = 0; k < count; ++k) mass_above[k + 1] = mass_above[k] + particles.mass[first[k]];
     std::size_t top = 0, bottom = 0;  // the window of members within half a layer of y_p
-    for (std::size_t k = 0; k < members.size(); ++k) {
-      const double y = height(members[k]);
-      while (height(members[top]) >= y + 0.5 * layer) ++top;
-      while (bottom < members.size() && height(members[bottom]) > y - 0.5 * layer) ++bottom;
+    for (std::size_t k = 0; k < count; ++k) {
+      const double y = height(first[k]);
+      while (height(first[top]) >= y + 0.5 * layer) ++top;
+      while (bottom < count && height(first[bottom]) > y - 0.5 * layer) ++bottom;
       double weight = mass_above[top];
       for (std::size_t q = top; q < bottom; ++q)
-        weight += particles.mass[members[q]] * (0.5 + (height(members[q]) - y) / layer);
-      pressure[members[k]] = gravity * weight / area;
+        weight += particles.mass[first[q]] * (0.5 + (height(first[q]) - y) / layer);
+      pressure[first[k]] = gravity * weight / area;
     }
   }
   return pressure;

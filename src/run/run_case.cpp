@@ -6,11 +6,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <memory>
 
+#include "core/errors.h"
 #include "core/state_hash.h"
 #include "io/frames_hdf5.h"
 #include "io/series_csv.h"
 #include "io/summary.h"
+#include "probes/probe_set.h"
 #include "stepper/simulation.h"
 
 namespace ks {
@@ -31,20 +35,61 @@ const std::vector<std::string> kSeriesColumns = {"step",
                                                  "max_speed"};
 
 template <int Dim>
-std::vector<double> series_row(const Simulation<Dim>& sim) {
+void series_row(const Simulation<Dim>& sim, const ProbeSet<Dim>* probes, std::vector<double>& row) {
   const StateMeasures& m = sim.measures();
-  return {static_cast<double>(sim.clock().step),
-          sim.clock().time,
-          sim.clock().last_dt,
-          sim.effective_cfl(),
-          m.kinetic_energy,
-          m.gravitational_energy,
-          m.stored_energy,
-          sim.dissipated_energy(),
-          m.total_energy(),
-          m.min_J,
-          m.max_J,
-          m.max_speed};
+  row = {static_cast<double>(sim.clock().step),
+         sim.clock().time,
+         sim.clock().last_dt,
+         sim.effective_cfl(),
+         m.kinetic_energy,
+         m.gravitational_energy,
+         m.stored_energy,
+         sim.dissipated_energy(),
+         m.total_energy(),
+         m.min_J,
+         m.max_J,
+         m.max_speed};
+  if (probes) probes->append_values(row);
+}
+
+// events.jsonl, one event a line, written as the events come (flushed: a run killed mid-way keeps them).
+class EventFile {
+ public:
+  explicit EventFile(const std::filesystem::path& file) : path_(file), out_(file, std::ios::trunc) {
+    if (!out_) throw IoError("cannot write " + file.string());
+  }
+  // Writes the log's events not written yet; prints a line for each kick to stderr.
+  void write_new(const EventLog& log, bool progress_shown) {
+    for (; written_ < log.size(); ++written_) {
+      const Event& e = log.events()[written_];
+      out_ << e.to_json().dump() << '\n';
+      if (e.level == "kick" || e.level == "fatal")
+        std::fprintf(stderr, "%sstep %lld, t = %.5f s: %s\n", progress_shown ? "\r\033[K" : "",
+                     static_cast<long long>(e.step), e.time, e.message.c_str());
+    }
+    out_.flush();
+    if (!out_) throw IoError("cannot write " + path_.string());
+  }
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+  std::size_t written_ = 0;
+};
+
+nlohmann::json first_kick_json(const EventLog& log) {
+  for (const Event& e : log.events()) {
+    if (e.level != "kick") continue;
+    return {{"step", e.step},
+            {"time", e.time},
+            {"severity", e.severity},
+            {"region", e.where},
+            {"triggers", e.details["triggers"]},
+            {"history", e.details["history"]},
+            {"hallmark", e.details["hallmark"]},
+            {"message", e.message}};
+  }
+  return nullptr;
 }
 
 template <int Dim>
@@ -94,12 +139,23 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   omp_set_num_threads(std::max(1, options.threads));
   std::filesystem::create_directories(options.out_dir);
   Simulation<Dim> sim(scene);
-  SeriesWriter series(options.out_dir / "series.csv", kSeriesColumns);
+  std::unique_ptr<ProbeSet<Dim>> probes;
+  if (scene.probes.enabled) {
+    probes = std::make_unique<ProbeSet<Dim>>(scene, sim);
+    sim.set_observer(probes.get(), probes->needs());
+  }
+  std::vector<std::string> columns = kSeriesColumns;
+  if (probes)
+    for (std::string& column : probes->columns()) columns.push_back(std::move(column));
+  SeriesWriter series(options.out_dir / "series.csv", columns);
+  EventFile events(options.out_dir / "events.jsonl");
+  std::vector<double> row;
   FrameWriter frames(options.out_dir, Dim);
   const double initial_energy = sim.measures().total_energy();
   RunExtremes extremes;
   extremes.add(sim.measures(), 0.0);
-  series.row(series_row(sim), hash_hex(sim.state_hash()));
+  series_row(sim, probes.get(), row);
+  series.row(row, hash_hex(sim.state_hash()));
   const double frame_interval = scene.output.frame_interval;
   if (frame_interval > 0.0) write_frame(frames, sim);
   double next_frame_time = frame_interval;
@@ -110,13 +166,23 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
+  const RunPolicy policy = scene.probes.policy;
   while (!sim.reached_end_time()) {
     sim.step();
     extremes.add(sim.measures(), sim.effective_cfl());
-    const bool blew_up = !sim.measures().blow_up_reason.empty();
-    if (blew_up || sim.clock().step % scene.output.series_interval == 0 || sim.reached_end_time())
-      series.row(series_row(sim), hash_hex(sim.state_hash()));
-    if (frame_interval > 0.0 && (sim.clock().time >= next_frame_time * (1.0 - 1e-12) || blew_up)) {
+    const StateMeasures& measures = sim.measures();
+    // Under "continue" only an unusable state ends the run; J <= 0 alone is a finding like a kick.
+    const bool blew_up =
+        measures.state_unusable || (!measures.blow_up_reason.empty() && policy != RunPolicy::continue_run);
+    const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes && probes->kicked();
+    if (probes) events.write_new(probes->log(), options.progress);
+    if (blew_up || stop_for_kick || sim.clock().step % scene.output.series_interval == 0 ||
+        sim.reached_end_time()) {
+      series_row(sim, probes.get(), row);
+      series.row(row, hash_hex(sim.state_hash()));
+    }
+    if (frame_interval > 0.0 &&
+        (sim.clock().time >= next_frame_time * (1.0 - 1e-12) || blew_up || stop_for_kick)) {
       write_frame(frames, sim);
       while (next_frame_time <= sim.clock().time * (1.0 + 1e-12)) next_frame_time += frame_interval;
     }
@@ -124,6 +190,11 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
       status = "blew-up";
       reason = fmt::format("{} (particle {}) at step {}, t = {:.6g} s", sim.measures().blow_up_reason,
                            sim.measures().blow_up_particle_id, sim.clock().step, sim.clock().time);
+      break;
+    }
+    if (stop_for_kick) {
+      status = "kicked";
+      reason = "stopped at the first kick (probes.policy stop_at_kick)";
       break;
     }
     progress.update(sim.clock().time, scene.end_time, sim.clock().step, elapsed());
@@ -145,7 +216,10 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
       {"particles", sim.particles().size()},
       {"threads", std::max(1, options.threads)},
       {"state_hash", hash_hex(sim.state_hash())},
-      {"first_kick", nullptr},
+      {"first_kick", probes ? first_kick_json(probes->log()) : nlohmann::json(nullptr)},
+      {"events",
+       {{"total", probes ? probes->log().size() : 0},
+        {"by_probe", probes ? nlohmann::json(probes->event_counts()) : nlohmann::json::object()}}},
       {"metrics",
        {{"kinetic_energy", m.kinetic_energy},
         {"gravitational_energy", m.gravitational_energy},
@@ -160,6 +234,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
         {"last_dt", sim.clock().last_dt}}},
       {"outputs",
        {{"series", "series.csv"},
+        {"events", "events.jsonl"},
         {"frames", frame_interval > 0.0 ? "frames.xdmf" : ""},
         {"frames_written", frames.frames_written()}}},
       {"version", KICKSCOPE_VERSION}};

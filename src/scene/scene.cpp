@@ -32,6 +32,7 @@ constexpr std::array kDeformationNames{"F", "F_exp2", "J"};
 constexpr std::array kStabilizationNames{"none", "cell_J", "pressure_smoothing"};
 constexpr std::array kWaveSpeedNames{"initial_K", "tangent"};
 constexpr std::array kInitialStateNames{"stress_free", "hydrostatic"};
+constexpr std::array kRunPolicyNames{"continue", "stop_at_kick", "stop_at_blow_up"};
 
 using Names = std::span<const char* const>;
 Names names(EosKind) {
@@ -57,6 +58,9 @@ Names names(WaveSpeedKind) {
 }
 Names names(InitialState) {
   return kInitialStateNames;
+}
+Names names(RunPolicy) {
+  return kRunPolicyNames;
 }
 
 template <class E>
@@ -123,6 +127,15 @@ struct Integer {
     return value.get<int>();
   }
   json encode(int value) const { return value; }
+};
+
+struct Flag {
+  std::string expected() const { return "true or false"; }
+  bool operator()(const json& value, const std::string& path) const {
+    require(value.is_boolean(), path, expected(), value);
+    return value.get<bool>();
+  }
+  json encode(bool value) const { return value; }
 };
 
 struct Text {
@@ -346,6 +359,84 @@ OutputSpec read_output(ObjectReader in) {
   return output;
 }
 
+ProbesSpec read_probes(ObjectReader in) {
+  ProbesSpec probes;
+  const Number fraction{.low = 0, .low_open = true, .high = 1};
+  in.optional("enabled", probes.enabled, Flag{});
+  in.optional("policy", probes.policy, OneOf<RunPolicy>{});
+  {
+    ObjectReader small = in.section("small_mass", Presence::optional);
+    small.optional("enabled", probes.small_mass.enabled, Flag{});
+    small.optional("mass_fraction", probes.small_mass.mass_fraction, fraction);
+    small.optional("acceleration_g", probes.small_mass.acceleration_g, kPositive);
+    small.refuse_unknown_keys();
+  }
+  {
+    ObjectReader energy = in.section("energy", Presence::optional);
+    energy.optional("enabled", probes.energy.enabled, Flag{});
+    energy.optional("window_steps", probes.energy.window_steps, Integer{1});
+    energy.optional("rise_fraction", probes.energy.rise_fraction, kPositive);
+    energy.refuse_unknown_keys();
+  }
+  {
+    ObjectReader condition = in.section("f_condition", Presence::optional);
+    condition.optional("enabled", probes.f_condition.enabled, Flag{});
+    condition.optional("threshold", probes.f_condition.threshold, Number{.low = 1, .low_open = true});
+    condition.refuse_unknown_keys();
+  }
+  {
+    ObjectReader crossing = in.section("grid_crossing", Presence::optional);
+    crossing.optional("enabled", probes.grid_crossing.enabled, Flag{});
+    crossing.optional("line_tolerance", probes.grid_crossing.line_tolerance,
+                      Number{.low = 0, .low_open = true, .high = 0.5});
+    crossing.optional("region_cells", probes.grid_crossing.region_cells, Integer{1});
+    crossing.optional("burst_fraction", probes.grid_crossing.burst_fraction, fraction);
+    crossing.refuse_unknown_keys();
+  }
+  {
+    ObjectReader bounds = in.section("J", Presence::optional);
+    bounds.optional("enabled", probes.J.enabled, Flag{});
+    bounds.optional("min", probes.J.min, Number{.low = 0, .low_open = true, .high = 1, .high_open = true});
+    bounds.optional("max", probes.J.max, Number{.low = 1, .low_open = true});
+    bounds.refuse_unknown_keys();
+  }
+  {
+    ObjectReader motion = in.section("motion", Presence::optional);
+    motion.optional("enabled", probes.motion.enabled, Flag{});
+    motion.optional("speed_factor", probes.motion.speed_factor, kPositive);
+    motion.optional("acceleration_g", probes.motion.acceleration_g, kPositive);
+    motion.refuse_unknown_keys();
+  }
+  {
+    ObjectReader cfl = in.section("cfl", Presence::optional);
+    cfl.optional("enabled", probes.cfl.enabled, Flag{});
+    cfl.optional("threshold", probes.cfl.threshold, kPositive);
+    cfl.refuse_unknown_keys();
+  }
+  {
+    ObjectReader noise = in.section("pressure_noise", Presence::optional);
+    noise.optional("enabled", probes.pressure_noise.enabled, Flag{});
+    noise.optional("interval", probes.pressure_noise.interval, Integer{1});
+    noise.optional("checkerboard_threshold", probes.pressure_noise.checkerboard_threshold, kPositive);
+    noise.refuse_unknown_keys();
+  }
+  {
+    ObjectReader kick = in.section("kick", Presence::optional);
+    kick.optional("enabled", probes.kick.enabled, Flag{});
+    kick.optional("acceleration_g", probes.kick.acceleration_g, kPositive);
+    kick.optional("strong_acceleration_g", probes.kick.strong_acceleration_g, kPositive);
+    kick.optional("speed_factor", probes.kick.speed_factor, kPositive);
+    kick.optional("quiet_window_steps", probes.kick.quiet_window_steps, Integer{1});
+    kick.optional("quiet_speed_fraction", probes.kick.quiet_speed_fraction, kPositive);
+    kick.optional("min_particles", probes.kick.min_particles, Integer{1});
+    kick.optional("deformed_grad_v", probes.kick.deformed_grad_v, kPositive);
+    kick.optional("refractory_steps", probes.kick.refractory_steps, Integer{0});
+    kick.refuse_unknown_keys();
+  }
+  in.refuse_unknown_keys();
+  return probes;
+}
+
 Scene read_scene(json& document, const std::string& default_name) {
   ObjectReader in(document, "");
   Scene scene;
@@ -364,6 +455,7 @@ Scene read_scene(json& document, const std::string& default_name) {
   scene.solver = read_solver(in.section("solver", Presence::optional));
   in.required("end_time", scene.end_time, kPositive);
   scene.output = read_output(in.section("output", Presence::optional));
+  scene.probes = read_probes(in.section("probes", Presence::optional));
   in.refuse_unknown_keys();
   return scene;
 }
@@ -455,6 +547,9 @@ const char* to_string(WaveSpeedKind value) {
   return name_of(value);
 }
 const char* to_string(InitialState value) {
+  return name_of(value);
+}
+const char* to_string(RunPolicy value) {
   return name_of(value);
 }
 

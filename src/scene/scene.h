@@ -17,6 +17,7 @@ enum class DeformationKind { F, F_exp2, J };
 enum class StabilizationKind { none, cell_J, pressure_smoothing };
 enum class WaveSpeedKind { initial_K, tangent };
 enum class InitialState { stress_free, hydrostatic };
+enum class RunPolicy { continue_run, stop_at_kick, stop_at_blow_up };
 
 struct MaterialSpec {
   std::string name;
@@ -56,6 +57,63 @@ struct OutputSpec {
   int series_interval = 1;      // steps between rows of the per-step series
 };
 
+// The probes and the kick detector (probes/, README "Probes and events"): each can be switched off and
+// each threshold tuned; the defaults are the documented ones.
+struct ProbesSpec {
+  bool enabled = true;  // false: the bare engine, no probe runs and no event is written
+  RunPolicy policy = RunPolicy::stop_at_blow_up;
+  struct SmallMass {
+    bool enabled = true;
+    double mass_fraction = 0.01;  // "small": below this fraction of a full cell's mass rho0 h^d
+    double acceleration_g = 1e5;  // event: |f| / m of a small node above this many g
+  } small_mass;
+  struct Energy {
+    bool enabled = true;
+    int window_steps = 200;       // the rise is measured against the lowest E + D of this many steps
+    double rise_fraction = 0.02;  // event: E + D rises by this fraction of the initial total energy
+  } energy;
+  struct FCondition {
+    bool enabled =
+        false;  // on request: it makes the engine track F for fluids (cost: one 2x2 product a particle)
+    double threshold = 1000.0;  // event: max cond(F) passes this
+  } f_condition;
+  struct GridCrossing {
+    bool enabled = true;
+    double line_tolerance = 1e-3;  // "on a grid line": within this fraction of h of one
+    int region_cells = 10;         // regions are squares (cubes) of this many cells a side
+    double burst_fraction = 0.5;   // event: this fraction of a region's particles change cell in one step
+  } grid_crossing;
+  struct JBounds {
+    bool enabled = true;
+    double min = 0.7, max = 1.3;  // event: a particle's J leaves [min, max] (or J <= 0)
+  } J;
+  struct Motion {
+    bool enabled = true;
+    double speed_factor = 2.0;      // event: max speed above this times sqrt(2 g H)
+    double acceleration_g = 200.0;  // event: a particle's acceleration above this many g
+  } motion;
+  struct Cfl {
+    bool enabled = true;
+    double threshold = 1.0;  // event: dt c_tangent / h above this (the explicit stability limit)
+  } cfl;
+  struct PressureNoise {
+    bool enabled = true;
+    int interval = 100;                   // steps between evaluations (each costs about two steps)
+    double checkerboard_threshold = 0.5;  // event: the checkerboard index passes this
+  } pressure_noise;
+  struct Kick {
+    bool enabled = true;
+    double acceleration_g = 100.0;          // a quiet, once deformed particle accelerated above this many g
+    double strong_acceleration_g = 1000.0;  // any particle accelerated above this many g
+    double speed_factor = 3.0;              // any particle faster than this times sqrt(2 g H) is a candidate
+    int quiet_window_steps = 200;           // the window over which "quiet" is judged
+    double quiet_speed_fraction = 0.1;      // quiet: mean speed over the window below this times sqrt(2 g H)
+    int min_particles = 1;                  // a region needs at least this many candidates
+    double deformed_grad_v = 20.0;          // "highly deformed earlier": peak |grad v| above this, 1/s
+    int refractory_steps = 200;             // after a kick, a region overlapping it is not reported again
+  } kick;
+};
+
 struct Scene {
   std::string name;
   int dimension = 2;                // from the length of domain.size
@@ -67,6 +125,7 @@ struct Scene {
   SolverSpec solver;
   double end_time = 1.0;  // s
   OutputSpec output;
+  ProbesSpec probes;
   nlohmann::json resolved;  // the scene as JSON with every default filled in
 };
 
@@ -84,5 +143,6 @@ const char* to_string(DeformationKind);
 const char* to_string(StabilizationKind);
 const char* to_string(WaveSpeedKind);
 const char* to_string(InitialState);
+const char* to_string(RunPolicy);
 
 }  // namespace ks

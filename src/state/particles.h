@@ -2,25 +2,30 @@
 // Particles as a structure of arrays. Optional arrays are allocated only when the scene needs them
 // (ARCHITECTURE.md, "Model only what the scene needs"): the affine matrix for APIC, the velocity
 // gradient for viscosity, the deformation gradient when the scheme tracks F rather than J.
+// The observed arrays are computed only for probes (stepper/stage_observer.h): they never feed back into
+// the motion, so they are not part of the state hash.
 #include <cstdint>
 #include <tuple>
 #include <vector>
 
+#include "core/gather.h"
 #include "core/types.h"
 
 namespace ks {
 
 template <int Dim>
 struct Particles {
-  std::vector<Vec<Dim>> position;              // m
-  std::vector<Vec<Dim>> velocity;              // m/s
-  std::vector<double> mass;                    // kg per unit thickness in 2D
-  std::vector<double> reference_volume;        // V0, m^2 in 2D
-  std::vector<double> J;                       // det F = V / V0
-  std::vector<Mat<Dim>> affine;                // APIC C_p = B_p D_p^-1, 1/s
-  std::vector<Mat<Dim>> velocity_gradient;     // grad v of the last update, 1/s
-  std::vector<Mat<Dim>> deformation_gradient;  // F
-  std::vector<std::uint32_t> id;               // stable through re-sorting
+  std::vector<Vec<Dim>> position;                       // m
+  std::vector<Vec<Dim>> velocity;                       // m/s
+  std::vector<double> mass;                             // kg per unit thickness in 2D
+  std::vector<double> reference_volume;                 // V0, m^2 in 2D
+  std::vector<double> J;                                // det F = V / V0
+  std::vector<Mat<Dim>> affine;                         // APIC C_p = B_p D_p^-1, 1/s
+  std::vector<Mat<Dim>> velocity_gradient;              // grad v of the last update, 1/s
+  std::vector<Mat<Dim>> deformation_gradient;           // F
+  std::vector<std::uint32_t> id;                        // stable through re-sorting
+  std::vector<Mat<Dim>> observed_deformation_gradient;  // F <- (I + dt L) F, when the scheme tracks J
+  std::vector<Mat<Dim>> observed_velocity_gradient;     // L, when the scheme does not keep it
 
   std::size_t size() const { return position.size(); }
 
@@ -35,9 +40,11 @@ struct Particles {
     permute_array(velocity_gradient, order);
     permute_array(deformation_gradient, order);
     permute_array(id, order);
+    permute_array(observed_deformation_gradient, order);
+    permute_array(observed_velocity_gradient, order);
   }
 
-  // Calls f(name, data, bytes) for every allocated array, in a fixed order (state hash, checkpoints).
+  // Calls f(name, data, bytes) for every allocated state array, in a fixed order (state hash, checkpoints).
   template <class F>
   void for_each_array(F&& f) const {
     visit_array(f, "position", position);
@@ -50,18 +57,17 @@ struct Particles {
     visit_array(f, "deformation_gradient", deformation_gradient);
     visit_array(f, "id", id);
   }
+  // The same for the observed arrays (checkpoints keep them; the state hash does not).
+  template <class F>
+  void for_each_observed_array(F&& f) const {
+    visit_array(f, "observed_deformation_gradient", observed_deformation_gradient);
+    visit_array(f, "observed_velocity_gradient", observed_velocity_gradient);
+  }
 
  private:
-  // Through scratch arrays kept between calls: fresh ones would be page-faulted in every time.
   template <class T>
   void permute_array(std::vector<T>& array, const std::vector<std::uint32_t>& order) {
-    if (array.empty()) return;
-    std::vector<T>& sorted = std::get<std::vector<T>>(scratch_);
-    sorted.resize(array.size());
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t k = 0; k < n; ++k) sorted[k] = array[order[k]];
-    array.swap(sorted);
+    gather(array, order, std::get<std::vector<T>>(scratch_));
   }
   std::tuple<std::vector<Vec<Dim>>, std::vector<double>, std::vector<Mat<Dim>>, std::vector<std::uint32_t>>
       scratch_;

@@ -2,6 +2,7 @@
 // Simulation<Dim>: the state of one run (particles, grid, clock) and the explicit step that advances it.
 // The step reads top-down as the algorithm (simulation.cpp, Simulation::advance); each stage is one call
 // into transfers/, boundary/ or stepper/, chosen once per stage from the scene's solver block.
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "state/particles.h"
 #include "stepper/cell_averaged_j.h"
 #include "stepper/particle_bins.h"
+#include "stepper/stage_observer.h"
 #include "stepper/state_measures.h"
 #include "transfers/g2p.h"
 #include "transfers/p2g.h"
@@ -30,6 +32,10 @@ class Simulation {
  public:
   explicit Simulation(const Scene& scene);
 
+  // Shows the run to `observer` at every stage boundary from the next step on (nullptr: no one), and
+  // computes the fields it asks for. The observer must outlive the simulation's steps.
+  void set_observer(StageObserver<Dim>* observer, const ObservedFields& fields);
+
   // One explicit step of size time_step_for_next(); then the state measures are refreshed.
   void step();
   // The step the next call to step() will take: fixed, or CFL h / max signal speed (and the viscous
@@ -42,6 +48,29 @@ class Simulation {
   const Grid<Dim>& grid() const { return grid_; }
   const Clock& clock() const { return clock_; }
   const StateMeasures& measures() const { return measures_; }
+  // How many times the particle arrays have been re-sorted: observers that keep arrays in particle order
+  // re-sort theirs when it changes (through the ids).
+  std::uint64_t resorts() const { return resorts_; }
+  // The step in progress (inside step()), else the last one taken.
+  double step_dt() const { return step_dt_; }
+  // F of every particle: the scheme's own, or the observed one (set_observer); empty when neither.
+  const std::vector<Mat<Dim>>& deformation_gradient() const {
+    return particles_.deformation_gradient.empty() ? particles_.observed_deformation_gradient
+                                                   : particles_.deformation_gradient;
+  }
+  // L of the last update of every particle: kept for viscosity, or observed; empty when neither.
+  const std::vector<Mat<Dim>>& velocity_gradient() const {
+    return particles_.velocity_gradient.empty() ? particles_.observed_velocity_gradient
+                                                : particles_.velocity_gradient;
+  }
+  // The node box that particles touched this step (valid from after_p2g to after_g2p).
+  const NodeRange<Dim>& active_nodes() const { return bins_.active_range(); }
+  // rho0 h^d: the mass of a cell full of the fluid at rest.
+  double full_cell_mass() const { return material_.density * std::pow(grid_.h, Dim); }
+  // Nodes lighter than this get no acceleration (solver.small_mass_fraction of a full cell).
+  double min_acceleration_mass() const { return min_acceleration_mass_; }
+  const Vec<Dim>& gravity() const { return gravity_; }
+  const Vec<Dim>& domain_size() const { return domain_size_; }
   double dissipated_energy() const { return dissipated_energy_; }
   // dt times the true (tangent-modulus) signal speed over h, for the last step, whatever the dt rule.
   double effective_cfl() const { return effective_cfl_; }
@@ -49,6 +78,10 @@ class Simulation {
   std::uint64_t state_hash() const;
   // P(J) of every particle, Pa.
   std::vector<double> particle_pressures() const;
+  void particle_pressures(std::vector<double>& pressures) const;
+  // Write access for tools that set a state up (restoring a checkpoint, a test's perturbation);
+  // observers only ever get the const simulation.
+  Particles<Dim>& mutable_particles() { return particles_; }
   const MaterialSpec& material() const { return material_; }
   MemoryUse memory_use() const;
 
@@ -69,6 +102,10 @@ class Simulation {
   template <class Kernel>
   void apply_xpic(const Kernel& kernel);
   void clear_touched_nodes();
+  void attach_deformation_outputs(G2PFields<Dim>& fields);
+  void notify(Stage stage) {
+    if (observer_) observer_->at_stage(stage, *this);
+  }
   void refresh_measures();
 
   Scene scene_;
@@ -92,6 +129,9 @@ class Simulation {
   StateMeasures measures_;
   double dissipated_energy_ = 0.0;
   double effective_cfl_ = 0.0;
+  double step_dt_ = 0.0;
+  std::uint64_t resorts_ = 0;
+  StageObserver<Dim>* observer_ = nullptr;
 };
 
 extern template class Simulation<2>;

@@ -177,6 +177,32 @@ Simulation<Dim>::Simulation(const Scene& scene)
 }
 
 template <int Dim>
+void Simulation<Dim>::set_observer(StageObserver<Dim>* observer, const ObservedFields& fields) {
+  observer_ = observer;
+  const std::size_t n = particles_.size();
+  if (fields.deformation_gradient && particles_.deformation_gradient.empty() &&
+      particles_.observed_deformation_gradient.empty()) {
+    particles_.observed_deformation_gradient.resize(n);
+    for (std::size_t p = 0; p < n; ++p)
+      particles_.observed_deformation_gradient[p] =
+          std::pow(particles_.J[p], 1.0 / Dim) * Mat<Dim>::Identity();
+  }
+  if (fields.velocity_gradient && particles_.velocity_gradient.empty())
+    particles_.observed_velocity_gradient.assign(n, Mat<Dim>::Zero());
+}
+
+// Where the deformation stage of a G2P writes L (viscosity, observers) and the observed F.
+template <int Dim>
+void Simulation<Dim>::attach_deformation_outputs(G2PFields<Dim>& fields) {
+  if (!particles_.velocity_gradient.empty())
+    fields.velocity_gradient = &particles_.velocity_gradient;
+  else if (!particles_.observed_velocity_gradient.empty())
+    fields.velocity_gradient = &particles_.observed_velocity_gradient;
+  if (!particles_.observed_deformation_gradient.empty())
+    fields.observed_F = &particles_.observed_deformation_gradient;
+}
+
+template <int Dim>
 double Simulation<Dim>::time_step_for_next() const {
   double dt;
   if (scene_.solver.fixed_dt) {
@@ -195,20 +221,24 @@ double Simulation<Dim>::time_step_for_next() const {
 template <int Dim>
 void Simulation<Dim>::step() {
   const double dt = time_step_for_next();
+  step_dt_ = dt;
   effective_cfl_ = dt * measures_.max_signal_speed_tangent / grid_.h;
   bins_.build(particles_.position, grid_);
   if (clock_.step % scene_.solver.sort_interval == 0) {
     particles_.permute(bins_.order());
+    ++resorts_;
     bins_.reset_order_to_identity();
   }
   std::visit([&](const auto& kernel) { advance(kernel, dt); }, kernel_);
   if (cell_averaged_J_) cell_averaged_J_->apply(grid_, particles_);
+  notify(Stage::after_g2p);
   clear_touched_nodes();
   clock_.time += dt;
   clock_.last_dt = dt;
   ++clock_.step;
   refresh_measures();
   dissipated_energy_ += dt * measures_.dissipation_rate;
+  notify(Stage::end_of_step);
 }
 
 // The explicit MPM step. USL: stresses from the state at the start of the step, deformation from the
@@ -223,7 +253,9 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
     case SchemeKind::usl: {
       scatter_mass_momentum_and_force(kernel);
       compute_grid_velocity();
+      notify(Stage::after_p2g);
       apply_grid_forces(dt);
+      notify(Stage::after_grid_update);
       G2PFields<Dim> fields = transfer_fields(kernel);
       fields.deformation = &grid_.velocity_new;
       detail::run_g2p<Dim, Kernel, G2PParts{true, true, true}>(kernel, rule, solver.deformation, fields, dt,
@@ -235,13 +267,15 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
       compute_grid_velocity();
       G2PFields<Dim> strain_fields;
       strain_fields.deformation = &grid_.velocity;
-      strain_fields.store_velocity_gradient = !particles_.velocity_gradient.empty();
+      attach_deformation_outputs(strain_fields);
       detail::run_g2p<Dim, Kernel, G2PParts{false, false, true}>(kernel, rule, solver.deformation,
                                                                  strain_fields, dt, grid_, particles_);
       if (solver.stabilization == StabilizationKind::pressure_smoothing) smooth_pressure(kernel);
       compute_volume_stress();
       scatter<P2GFields{false, false, true}>(kernel);
+      notify(Stage::after_p2g);
       apply_grid_forces(dt);
+      notify(Stage::after_grid_update);
       detail::run_g2p<Dim, Kernel, G2PParts{true, true, false}>(
           kernel, rule, solver.deformation, transfer_fields(kernel), dt, grid_, particles_);
       break;
@@ -249,7 +283,9 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
     case SchemeKind::musl: {
       scatter_mass_momentum_and_force(kernel);
       compute_grid_velocity();
+      notify(Stage::after_p2g);
       apply_grid_forces(dt);
+      notify(Stage::after_grid_update);
       G2PFields<Dim> fields = transfer_fields(kernel);
       detail::run_g2p<Dim, Kernel, G2PParts{true, false, false}>(kernel, rule, solver.deformation, fields, dt,
                                                                  grid_, particles_);
@@ -371,7 +407,7 @@ template <class Kernel>
 G2PFields<Dim> Simulation<Dim>::transfer_fields(const Kernel& kernel) {
   G2PFields<Dim> fields;
   fields.motion = &grid_.velocity_new;
-  fields.store_velocity_gradient = !particles_.velocity_gradient.empty();
+  attach_deformation_outputs(fields);
   switch (scene_.solver.transfer) {
     case TransferKind::flip:
       fields.subtract = &grid_.velocity;
@@ -452,13 +488,19 @@ std::uint64_t Simulation<Dim>::state_hash() const {
 
 template <int Dim>
 std::vector<double> Simulation<Dim>::particle_pressures() const {
-  std::vector<double> pressures(particles_.size());
+  std::vector<double> pressures;
+  particle_pressures(pressures);
+  return pressures;
+}
+
+template <int Dim>
+void Simulation<Dim>::particle_pressures(std::vector<double>& pressures) const {
+  pressures.resize(particles_.size());
   std::visit(
       [&](const auto& eos) {
         for (std::size_t p = 0; p < pressures.size(); ++p) pressures[p] = eos.pressure(particles_.J[p]);
       },
       eos_);
-  return pressures;
 }
 
 template <class T>
@@ -469,8 +511,9 @@ std::size_t bytes_of(const std::vector<T>& array) {
 template <int Dim>
 MemoryUse Simulation<Dim>::memory_use() const {
   MemoryUse use;
-  particles_.for_each_array(
-      [&](const char*, const void*, std::size_t bytes) { use.particle_bytes += bytes; });
+  const auto add = [&](const char*, const void*, std::size_t bytes) { use.particle_bytes += bytes; };
+  particles_.for_each_array(add);
+  particles_.for_each_observed_array(add);
   use.particle_bytes += bytes_of(volume_stress_) + bytes_of(pressure_) + bytes_of(smoothed_pressure_) +
                         bytes_of(xpic_particle_) + bins_.particle_bytes() +
                         (cell_averaged_J_ ? cell_averaged_J_->particle_bytes() : 0);

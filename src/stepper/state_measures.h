@@ -23,9 +23,11 @@ struct StateMeasures {
   double max_speed = 0.0;                   // m/s
   double max_signal_speed_tangent = 0.0;    // max (sqrt(K_t / rho) + |v|)
   double max_signal_speed_initial_K = 0.0;  // max (sqrt(K / rho) + |v|), the old rule (only when it sets dt)
-  // The first particle (lowest index) that makes the state unusable; empty reason when none.
+  // The first particle (lowest index) that makes the state unusable (non-finite, outside the domain) or,
+  // when none does, the first inverted one (J <= 0); empty reason when none.
   std::string blow_up_reason;
   std::int64_t blow_up_particle_id = -1;
+  bool state_unusable = false;  // non-finite or outside the domain: no step can follow
 
   double total_energy() const { return kinetic_energy + gravitational_energy + stored_energy; }
 };
@@ -45,7 +47,7 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
     double kinetic = 0, gravitational = 0, stored = 0, dissipation = 0;
     double min_J = std::numeric_limits<double>::infinity(), max_J = -std::numeric_limits<double>::infinity();
     double max_speed = 0, max_tangent = 0, max_initial = 0;
-    int bad = -1;
+    int bad = -1, inverted = -1;
     const char* reason = "";
   };
   std::vector<Partial> partials(chunks);
@@ -60,12 +62,11 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
       if (s.bad < 0) {
         if (!x.allFinite() || !v.allFinite() || !std::isfinite(J)) {
           s.bad = p, s.reason = "non-finite position, velocity or J";
-        } else if (J <= 0.0) {
-          s.bad = p, s.reason = "J <= 0";
         } else if ((x.array() < 0.0).any() || (x.array() > domain_size.array()).any()) {
           s.bad = p, s.reason = "particle left the domain";
         }
       }
+      if (s.inverted < 0 && J <= 0.0) s.inverted = p;
       const double speed = v.norm();
       s.kinetic += 0.5 * m * v.squaredNorm();
       s.gravitational -= m * gravity.dot(x);
@@ -99,9 +100,14 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
     out.max_speed = std::max(out.max_speed, s.max_speed);
     out.max_signal_speed_tangent = std::max(out.max_signal_speed_tangent, s.max_tangent);
     out.max_signal_speed_initial_K = std::max(out.max_signal_speed_initial_K, s.max_initial);
-    if (s.bad >= 0 && out.blow_up_reason.empty()) {
+    if (s.bad >= 0 && !out.state_unusable) {
       out.blow_up_reason = s.reason;
       out.blow_up_particle_id = particles.id[s.bad];
+      out.state_unusable = true;
+    }
+    if (s.inverted >= 0 && out.blow_up_reason.empty()) {
+      out.blow_up_reason = "J <= 0";
+      out.blow_up_particle_id = particles.id[s.inverted];
     }
   }
   return out;

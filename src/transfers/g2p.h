@@ -31,7 +31,8 @@ struct G2PFields {
   const std::vector<Vec<Dim>>* subtract = nullptr;     // d_i of the FLIP family
   const std::vector<Vec<Dim>>* deformation = nullptr;  // velocity whose gradient deforms the particles
   double flip_weight = 1.0;                            // a of the FLIP family
-  bool store_velocity_gradient = false;                // viscosity needs L_p in the next stress update
+  std::vector<Mat<Dim>>* velocity_gradient = nullptr;  // where L_p goes, if anywhere (viscosity, probes)
+  std::vector<Mat<Dim>>* observed_F = nullptr;         // F for probes, J schemes: F <- (I + dt L) F
 };
 
 namespace detail {
@@ -161,6 +162,8 @@ void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt
       const Mat<Dim>& L = sums.L;
       if constexpr (Deformation == DeformationKind::J) {
         particles.J[p] *= 1.0 + dt * L.trace();
+        if (fields.observed_F)
+          (*fields.observed_F)[p] = (Mat<Dim>::Identity() + dt * L) * (*fields.observed_F)[p];
       } else {
         Mat<Dim>& F = particles.deformation_gradient[p];
         const Mat<Dim> A = dt * L;
@@ -170,7 +173,7 @@ void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt
           F = (Mat<Dim>::Identity() + A + 0.5 * A * A) * F;
         particles.J[p] = F.determinant();
       }
-      if (fields.store_velocity_gradient) particles.velocity_gradient[p] = L;
+      if (fields.velocity_gradient) (*fields.velocity_gradient)[p] = L;
     }
   }
 }

@@ -1,0 +1,33 @@
+#pragma once
+// The command line the benchmarks share: [--steps N] [--repeats R] [--set a.b=v ...], and their median.
+#include <algorithm>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace ks_bench {
+
+struct Options {
+  int steps, repeats = 5;
+  std::vector<std::string> overrides;
+};
+
+inline Options parse_options(int argc, char** argv, int default_steps) {
+  Options options{default_steps, 5, {}};
+  for (int a = 1; a < argc; ++a) {
+    if (!std::strcmp(argv[a], "--steps") && a + 1 < argc)
+      options.steps = std::stoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--repeats") && a + 1 < argc)
+      options.repeats = std::stoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--set") && a + 1 < argc)
+      options.overrides.push_back(argv[++a]);
+  }
+  return options;
+}
+
+inline double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+}  // namespace ks_bench

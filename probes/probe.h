@@ -1,0 +1,180 @@
+#pragma once
+// A probe observes a run at the stage boundaries it watches (stepper/stage_observer.h), through the const
+// simulation only, and gives per-step values (series columns) and events (events.jsonl). Probes keep
+// whatever history they need themselves, indexed by particle id (stable through the engine's re-sorts).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "stepper/simulation.h"
+#include "stepper/stage_observer.h"
+
+namespace ks {
+
+// One finding. `severity` is value / threshold (>= 1 when the threshold is an upper bound); `level`
+// sorts events for people: "warning" (a probe's threshold passed), "kick" (the detector), "fatal" (the
+// state is unusable).
+struct Event {
+  std::int64_t step = 0;
+  double time = 0.0;
+  std::string probe, signal, level = "warning";
+  double severity = 1.0, value = 0.0, threshold = 0.0;
+  nlohmann::json where = nlohmann::json::object();    // particle or node, position, region
+  nlohmann::json details = nlohmann::json::object();  // what else the probe knows
+  std::string message;                                // one line for a person
+
+  nlohmann::json to_json() const;
+};
+
+// An event of the step in progress at `stage` (the clock advances only at end_of_step).
+template <int Dim>
+Event event_at(Stage stage, const Simulation<Dim>& sim, const char* probe, const char* signal) {
+  const bool done = stage == Stage::end_of_step;
+  Event e;
+  e.step = sim.clock().step + (done ? 0 : 1);
+  e.time = done ? sim.clock().time : sim.clock().time + sim.step_dt();
+  e.probe = probe;
+  e.signal = signal;
+  return e;
+}
+
+// The events of a run, in the order they were emitted.
+class EventLog {
+ public:
+  void emit(Event event) { events_.push_back(std::move(event)); }
+  const std::vector<Event>& events() const { return events_; }
+  std::size_t size() const { return events_.size(); }
+
+ private:
+  std::vector<Event> events_;
+};
+
+template <int Dim>
+class Probe {
+ public:
+  virtual ~Probe() = default;
+  virtual const char* name() const = 0;
+  virtual ObservedFields needs() const { return {}; }
+  virtual bool watches(Stage stage) const = 0;
+  virtual void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) = 0;
+  // Series columns (the probe's name is prefixed by the caller) and their values, in the same order.
+  virtual std::vector<std::string> columns() const = 0;
+  virtual void append_values(std::vector<double>& row) const = 0;
+};
+
+// A threshold that reports its first crossing, then stays quiet until the value has come back below
+// `rearm` times the threshold and `holdoff_steps` have passed: one event per excursion, not one per step.
+// A value ten times the last reported one is reported at once (the excursion is escalating).
+class Alarm {
+ public:
+  static constexpr std::int64_t holdoff_steps = 500;
+  static constexpr double escalation = 10.0;
+
+  bool crossed(double value, double threshold, std::int64_t step, double rearm = 0.9) {
+    if (value < rearm * threshold) armed_ = true;
+    if (!(value > threshold)) return false;
+    const bool rested = armed_ && step - last_step_ >= holdoff_steps;
+    if (!rested && !(value > escalation * last_value_)) return false;
+    armed_ = false;
+    last_step_ = step;
+    last_value_ = value;
+    return true;
+  }
+
+ private:
+  bool armed_ = true;
+  std::int64_t last_step_ = -holdoff_steps;
+  double last_value_ = 0.0;
+};
+
+template <int Dim>
+nlohmann::json position_json(const Vec<Dim>& x) {
+  nlohmann::json out = nlohmann::json::array();
+  for (int d = 0; d < Dim; ++d) out.push_back(x[d]);
+  return out;
+}
+
+template <int Dim>
+nlohmann::json index_json(const IVec<Dim>& index) {
+  nlohmann::json out = nlohmann::json::array();
+  for (int d = 0; d < Dim; ++d) out.push_back(index[d]);
+  return out;
+}
+
+// Scales of a scene that make probe values comparable across cases.
+struct SceneScales {
+  double g = 9.81;           // |gravity|, m/s^2 (standard gravity when the scene has none)
+  double height = 0.0;       // H: the top of the highest body above the floor, m
+  double free_fall_speed;    // sqrt(2 g H), m/s: no particle can fall faster
+  double hydrostatic_scale;  // rho0 g H, Pa
+};
+
+inline SceneScales scene_scales(const Scene& scene) {
+  SceneScales s;
+  double g2 = 0.0;
+  for (double component : scene.gravity) g2 += component * component;
+  if (g2 > 0.0) s.g = std::sqrt(g2);
+  for (const BodySpec& body : scene.bodies) s.height = std::max(s.height, body.max.back());
+  s.free_fall_speed = std::sqrt(2.0 * s.g * s.height);
+  s.hydrostatic_scale = scene.materials.at(scene.bodies.front().material_index).density * s.g * s.height;
+  return s;
+}
+
+}  // namespace ks
+
+namespace ks {
+
+// Calls f(node index) for every physical node (no ghosts) of `range`, x fastest.
+template <int Dim, class F>
+void for_each_physical_node(const NodeRange<Dim>& range, const IVec<Dim>& cells, F&& f) {
+  IVec<Dim> lo, hi;
+  for (int d = 0; d < Dim; ++d) lo[d] = std::max(range.lo[d], 0), hi[d] = std::min(range.hi[d], cells[d]);
+  if ((hi.array() < lo.array()).any()) return;
+  IVec<Dim> node = lo;
+  while (true) {
+    f(node);
+    int d = 0;
+    while (d < Dim && ++node[d] > hi[d]) node[d] = lo[d], ++d;
+    if (d == Dim) return;
+  }
+}
+
+// The cell holding x, clamped into the grid.
+template <int Dim>
+IVec<Dim> cell_of(const Vec<Dim>& x, const Grid<Dim>& grid) {
+  IVec<Dim> cell;
+  for (int d = 0; d < Dim; ++d) {
+    const double c = std::floor(x[d] / grid.h);
+    cell[d] = std::isfinite(c) ? static_cast<int>(std::clamp(c, 0.0, grid.cells[d] - 1.0)) : 0;
+  }
+  return cell;
+}
+
+}  // namespace ks
+
+namespace ks {
+
+// The array index of particle `id` now (O(n): for events, not for every step).
+template <int Dim>
+std::size_t index_of(const Particles<Dim>& particles, std::uint32_t id) {
+  return static_cast<std::size_t>(std::find(particles.id.begin(), particles.id.end(), id) -
+                                  particles.id.begin());
+}
+
+template <int Dim>
+nlohmann::json particle_where(const Simulation<Dim>& sim, std::uint32_t id) {
+  const std::size_t p = index_of(sim.particles(), id);
+  nlohmann::json where = {{"particle", id}};
+  if (p < sim.particles().size()) {
+    where["x"] = position_json<Dim>(sim.particles().position[p]);
+    where["cell"] = index_json<Dim>(cell_of<Dim>(sim.particles().position[p], sim.grid()));
+  }
+  return where;
+}
+
+}  // namespace ks

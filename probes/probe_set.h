@@ -1,0 +1,108 @@
+#pragma once
+// The probes a scene asks for (its `probes` block), the per-particle history they share and the kick
+// detector, shown the run as one StageObserver. The run loop reads the series values, the events of each
+// step and whether the policy says stop.
+#include <map>
+#include <memory>
+
+#include "probes/cfl_probe.h"
+#include "probes/energy_probe.h"
+#include "probes/f_condition_probe.h"
+#include "probes/grid_crossing_probe.h"
+#include "probes/integrity_probe.h"
+#include "probes/jacobian_probe.h"
+#include "probes/kick_detector.h"
+#include "probes/motion_probe.h"
+#include "probes/particle_scan.h"
+#include "probes/pressure_noise_probe.h"
+#include "probes/small_mass_probe.h"
+
+namespace ks {
+
+template <int Dim>
+class ProbeSet final : public StageObserver<Dim> {
+ public:
+  // Builds the probes for `sim`, at its current state (the run's start).
+  ProbeSet(const Scene& scene, const Simulation<Dim>& sim) {
+    const ProbesSpec& spec = scene.probes;
+    const SceneScales scales = scene_scales(scene);
+    ScanLimits limits{.J_min = spec.J.min,
+                      .J_max = spec.J.max,
+                      .line_tolerance = spec.grid_crossing.line_tolerance,
+                      .track_condition = spec.f_condition.enabled};
+    KickDetector<Dim>::set_limits(spec.kick, scales, limits);
+    if (!spec.kick.enabled)
+      limits.kick_speed = limits.kick_acceleration = limits.strong_acceleration =
+          std::numeric_limits<double>::infinity();
+    scan_ = std::make_unique<ParticleScan<Dim>>(sim, limits);
+    if (spec.small_mass.enabled) add(std::make_unique<SmallMassProbe<Dim>>(spec.small_mass, scales));
+    EnergyProbe<Dim>* energy = nullptr;
+    if (spec.energy.enabled) energy = add(std::make_unique<EnergyProbe<Dim>>(spec.energy, sim));
+    if (spec.f_condition.enabled) add(std::make_unique<FConditionProbe<Dim>>(spec.f_condition, *scan_));
+    if (spec.grid_crossing.enabled)
+      add(std::make_unique<GridCrossingProbe<Dim>>(spec.grid_crossing, sim, *scan_));
+    if (spec.J.enabled) add(std::make_unique<JacobianProbe<Dim>>(spec.J, *scan_));
+    if (spec.motion.enabled) add(std::make_unique<MotionProbe<Dim>>(spec.motion, scales, *scan_));
+    if (spec.cfl.enabled) add(std::make_unique<CflProbe<Dim>>(spec.cfl));
+    add(std::make_unique<IntegrityProbe<Dim>>(*scan_));
+    if (spec.pressure_noise.enabled)
+      add(std::make_unique<PressureNoiseProbe<Dim>>(spec.pressure_noise, scales, scene));
+    if (spec.kick.enabled) detector_ = std::make_unique<KickDetector<Dim>>(spec.kick, scales, *scan_, energy);
+  }
+
+  // The fields the engine must compute for these probes.
+  ObservedFields needs() const {
+    ObservedFields fields = scan_->needs();
+    for (const auto& probe : probes_) fields |= probe->needs();
+    return fields;
+  }
+
+  void at_stage(Stage stage, const Simulation<Dim>& sim) override {
+    if (stage == Stage::end_of_step) scan_->update(sim);
+    for (const auto& probe : probes_)
+      if (probe->watches(stage)) probe->observe(stage, sim, log_);
+    if (stage == Stage::end_of_step) {
+      if (detector_) detector_->observe(sim, log_, step_first_event_);
+      step_first_event_ = log_.size();
+    }
+  }
+
+  // Series columns "probe.value", and this step's values in the same order.
+  std::vector<std::string> columns() const {
+    std::vector<std::string> names;
+    for (const auto& probe : probes_)
+      for (const std::string& column : probe->columns())
+        names.push_back(std::string(probe->name()) + "." + column);
+    return names;
+  }
+  void append_values(std::vector<double>& row) const {
+    for (const auto& probe : probes_) probe->append_values(row);
+  }
+
+  const EventLog& log() const { return log_; }
+  bool kicked() const { return detector_ && detector_->kicked(); }
+  // Events per probe (the kick detector's under "kick_detector"), for the summary.
+  std::map<std::string, int> event_counts() const {
+    std::map<std::string, int> counts;
+    for (const auto& probe : probes_) counts[probe->name()] = 0;
+    if (detector_) counts["kick_detector"] = 0;
+    for (const Event& e : log_.events()) ++counts[e.probe];
+    return counts;
+  }
+
+ private:
+  template <class P>
+  P* add(std::unique_ptr<P> probe) {
+    P* raw = probe.get();
+    probes_.push_back(std::move(probe));
+    return raw;
+  }
+
+  std::unique_ptr<ParticleScan<Dim>> scan_;
+  std::vector<std::unique_ptr<Probe<Dim>>> probes_;
+  std::unique_ptr<KickDetector<Dim>> detector_;
+  EventLog log_;
+  std::size_t step_first_event_ = 0;
+};
+
+}  // namespace ks

@@ -1,0 +1,210 @@
+// The kick detector against labelled runs (short versions of the closing note's table): runs that must be
+// flagged are flagged no later than the first step at which a particle leaves the box or E + D has
+// grown by 10 % of E(0) above its lowest value so far; runs that must stay clean give no kick event.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "probes/probe_set.h"
+#include "run/run_case.h"
+#include "scene/scene.h"
+#include "support.h"
+
+namespace {
+
+using ks_test::case_path;
+using nlohmann::json;
+
+struct LabelledRun {
+  json summary;
+  std::vector<json> events;
+  std::vector<json> kicks;
+  std::optional<long> energy_grew_10_percent, left_the_box;
+};
+
+// One column of series.csv by name, as numbers.
+std::vector<std::vector<double>> read_series(const std::filesystem::path& file,
+                                             std::vector<std::string>& header) {
+  std::ifstream in(file);
+  std::string line, cell;
+  std::getline(in, line);
+  std::stringstream names(line);
+  while (std::getline(names, cell, ',')) header.push_back(cell);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream values(line);
+    std::vector<double> row;
+    for (std::size_t c = 0; c + 1 < header.size() && std::getline(values, cell, ','); ++c)
+      row.push_back(std::stod(cell));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+LabelledRun run_labelled(const std::string& case_name, const std::vector<std::string>& overrides,
+                         const std::string& label) {
+  const std::filesystem::path out = std::filesystem::temp_directory_path() / ("kickscope-labelled-" + label);
+  std::filesystem::remove_all(out);
+  std::vector<std::string> all = overrides;
+  all.push_back("output.frame_interval=0");
+  const ks::Scene scene = ks::load_scene(case_path(case_name), all);
+  LabelledRun run;
+  run.summary = ks::run_case(scene, {out, case_name, 1, false}).summary;
+  std::ifstream events(out / "events.jsonl");
+  for (std::string line; std::getline(events, line);) {
+    run.events.push_back(json::parse(line));
+    if (run.events.back()["level"] == "kick") run.kicks.push_back(run.events.back());
+  }
+  std::vector<std::string> header;
+  const auto rows = read_series(out / "series.csv", header);
+  auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t step = column("step"), total = column("total_energy"),
+                    dissipated = column("dissipated_energy"), outside = column("integrity.outside_domain");
+  const double initial = rows.front()[total];
+  double lowest = 1e300;
+  for (const auto& row : rows) {
+    const double budget = row[total] + row[dissipated];
+    lowest = std::min(lowest, budget);
+    if (!run.energy_grew_10_percent && budget - lowest > 0.1 * std::abs(initial))
+      run.energy_grew_10_percent = static_cast<long>(row[step]);
+    if (!run.left_the_box && row[outside] > 0) run.left_the_box = static_cast<long>(row[step]);
+  }
+  std::filesystem::remove_all(out);
+  return run;
+}
+
+void require_flagged_in_time(const LabelledRun& run) {
+  REQUIRE_FALSE(run.kicks.empty());
+  const long onset = run.kicks.front()["step"];
+  INFO("first kick at step " << onset << ": " << run.kicks.front()["message"].get<std::string>());
+  REQUIRE((run.energy_grew_10_percent || run.left_the_box));
+  if (run.energy_grew_10_percent) CHECK(onset <= *run.energy_grew_10_percent);
+  if (run.left_the_box) CHECK(onset <= *run.left_the_box);
+  CHECK(run.summary["first_kick"]["step"] == onset);
+  CHECK(run.summary["events"]["by_probe"]["kick_detector"] == run.kicks.size());
+}
+
+}  // namespace
+
+TEST_CASE("flagged: a dam break whose fixed time step is 13 times the stable one", "[kick][labelled]") {
+  const LabelledRun run = run_labelled("dam_break", {"solver.dt=0.002"}, "dt-2e-3");
+  CHECK(run.summary["status"] == "blew-up");
+  require_flagged_in_time(run);
+}
+
+TEST_CASE("flagged: a dam break with dt 4 times the stable one kicks after 1 s", "[kick][labelled]") {
+  const LabelledRun run = run_labelled("dam_break", {"solver.dt=0.00062"}, "dt-6.2e-4");
+  CHECK(run.summary["status"] == "blew-up");
+  require_flagged_in_time(run);
+  CHECK(run.kicks.front()["time"].get<double>() > 1.0);
+}
+
+TEST_CASE("flagged: observation 1, the old wave speed sqrt(K / rho) kicks a quiet, once deformed region",
+          "[kick][labelled]") {
+  // CFL 0.3 on sqrt(K / rho): 0.8 on the true tangent speed. The flow has nearly come to rest at 2.4 s
+  // when the region at the foot of the left wall, sheared hard by the surge's impact, kicks.
+  const LabelledRun run =
+      run_labelled("dam_break", {"solver.wave_speed=initial_K", "solver.cfl=0.3", "end_time=3"}, "initial-K");
+  CHECK(run.summary["status"] == "blew-up");
+  require_flagged_in_time(run);
+  const json& kick = run.kicks.front();
+  CHECK(kick["time"].get<double>() > 2.0);
+  CHECK(kick["details"]["hallmark"] == true);
+  CHECK(kick["details"]["history"]["quiet"] == true);
+  CHECK(kick["details"]["history"]["earlier_peak_grad_v"].get<double>() > 100.0);
+  CHECK(kick["where"]["particle_count"].get<int>() > 10);
+}
+
+TEST_CASE("flagged: kicks injected into still water, once fresh and once into a quiet, once deformed region",
+          "[kick][labelled]") {
+  ks_test::SingleThread one;
+  const ks::Scene scene = ks::load_scene(case_path("still_water"));
+  ks::Simulation<2> sim(scene);
+  ks::ProbeSet<2> probes(scene, sim);
+  sim.set_observer(&probes, probes.needs());
+  // Four particles at mid depth, side by side.
+  std::vector<std::size_t> chosen;
+  for (std::size_t p = 0; p < sim.particles().size() && chosen.size() < 4; ++p) {
+    const ks::Vec<2>& x = sim.particles().position[p];
+    if (std::abs(x[1] - 0.2025) < 1e-9 && x[0] > 0.2 && x[0] < 0.25) chosen.push_back(p);
+  }
+  REQUIRE(chosen.size() == 4);
+  std::vector<std::uint32_t> ids;
+  for (const std::size_t p : chosen) ids.push_back(sim.particles().id[p]);
+  auto push = [&](double dv) {
+    ks::Particles<2>& particles = sim.mutable_particles();
+    for (std::size_t p = 0; p < particles.size(); ++p)
+      if (std::find(ids.begin(), ids.end(), particles.id[p]) != ids.end()) particles.velocity[p][0] += dv;
+  };
+  // The kicks among the events from `first` on (every event's message goes into a failure's report).
+  auto kicks_since = [&](std::size_t first) {
+    std::vector<ks::Event> kicks;
+    for (std::size_t k = first; k < probes.log().size(); ++k) {
+      UNSCOPED_INFO(probes.log().events()[k].message);
+      if (probes.log().events()[k].level == "kick") kicks.push_back(probes.log().events()[k]);
+    }
+    return kicks;
+  };
+  for (int s = 0; s < 100; ++s) sim.step();
+  REQUIRE(kicks_since(0).empty());
+
+  // A hard push (2 m/s in one step; what the transfers leave of it, about 5000 g): flagged at once, the
+  // pushed particles in the region.
+  push(2.0);
+  const std::size_t before_first = probes.log().size();
+  sim.step();
+  const auto first = kicks_since(before_first);
+  REQUIRE(first.size() == 1);
+  CHECK(first.front().step == 101);
+  CHECK(first.front().details["primary_trigger"] == "acceleration_g");
+  std::vector<std::uint32_t> flagged = first.front().where["particle_ids"];
+  for (const std::uint32_t id : ids) CHECK(std::find(flagged.begin(), flagged.end(), id) != flagged.end());
+
+  // Pushed on for 30 more steps (the same disturbance: no new kick), the four particles shear their
+  // neighbourhood; two quiet windows later it is quiet and "deformed earlier". A push ten times below the
+  // strong threshold and above the hallmark's is the hallmark.
+  for (int s = 0; s < 30; ++s) {
+    push(0.3);
+    sim.step();
+  }
+  CHECK(kicks_since(before_first).size() == 1);
+  for (int s = 0; s < 500; ++s) sim.step();
+  push(0.1);
+  const std::size_t before_second = probes.log().size();
+  sim.step();
+  const auto second = kicks_since(before_second);
+  REQUIRE(second.size() == 1);
+  CHECK(second.front().details["primary_trigger"] == "quiet_deformed_acceleration_g");
+  CHECK(second.front().details["hallmark"] == true);
+}
+
+TEST_CASE("clean: still water, the column oscillation and the default dam break give no kick",
+          "[kick][labelled]") {
+  for (const auto& [name, overrides] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"still_water", {"end_time=0.2"}}, {"column_oscillation", {}}, {"dam_break", {"end_time=2"}}}) {
+    INFO(name);
+    const LabelledRun run = run_labelled(name, overrides, "clean-" + name);
+    CHECK(run.summary["status"] == "completed");
+    CHECK(run.kicks.empty());
+    CHECK(run.summary["first_kick"].is_null());
+    CHECK_FALSE(run.energy_grew_10_percent);
+  }
+}
+
+TEST_CASE("policy stop_at_kick ends the run at the first kick with status kicked", "[kick][policy]") {
+  const LabelledRun run =
+      run_labelled("dam_break", {"solver.dt=0.002", "probes.policy=stop_at_kick"}, "stop");
+  CHECK(run.summary["status"] == "kicked");
+  CHECK(run.summary["steps"] == run.kicks.front()["step"]);
+  for (const json& e : run.events)
+    for (const char* key : {"step", "time", "probe", "signal", "level", "severity", "value", "threshold",
+                            "where", "details", "message"})
+      CHECK(e.contains(key));
+}

@@ -1,0 +1,208 @@
+// Probes (probes/): they observe and never change the run; each value they report is checked against a
+// direct computation on the same state.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/errors.h"
+#include "probes/condition_number.h"
+#include "probes/probe_set.h"
+#include "scene/scene.h"
+#include "stepper/simulation.h"
+#include "support.h"
+
+namespace {
+
+using ks_test::case_path;
+
+// Every probe on, F tracked, and thresholds low enough that events fire: the most the probes can do.
+std::vector<std::string> every_probe_on() {
+  return {"probes.f_condition.enabled=true",    "probes.f_condition.threshold=1.5",
+          "probes.small_mass.acceleration_g=1", "probes.motion.acceleration_g=1",
+          "probes.pressure_noise.interval=7",   "probes.pressure_noise.checkerboard_threshold=0.01",
+          "probes.kick.acceleration_g=0.5",     "probes.kick.strong_acceleration_g=2",
+          "probes.kick.deformed_grad_v=0.1"};
+}
+
+struct Trajectory {
+  std::vector<std::uint64_t> hashes;
+  std::size_t events = 0;
+};
+
+// The state hash after every step, with the scene's probes watching (when they are enabled).
+Trajectory observed_trajectory(const ks::Scene& scene, int steps) {
+  ks::Simulation<2> sim(scene);
+  std::unique_ptr<ks::ProbeSet<2>> probes;
+  if (scene.probes.enabled) {
+    probes = std::make_unique<ks::ProbeSet<2>>(scene, sim);
+    sim.set_observer(probes.get(), probes->needs());
+  }
+  Trajectory t{{sim.state_hash()}};
+  for (int s = 0; s < steps && !sim.reached_end_time(); ++s) {
+    sim.step();
+    t.hashes.push_back(sim.state_hash());
+  }
+  if (probes) t.events = probes->log().size();
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("turning every probe on changes no bit of the trajectory", "[probes][determinism]") {
+  ks_test::SingleThread one;
+  // Viscous APIC (L kept by the scheme), inviscid FLIP (L and F observed only), USF with F, MUSL XPIC.
+  const std::vector<std::vector<std::string>> variants = {
+      {},
+      {"materials.water.viscosity=0", "solver.transfer=flip"},
+      {"solver.scheme=usf", "solver.deformation=F"},
+      {"solver.scheme=musl", "solver.transfer=xpic", "solver.stabilization=pressure_smoothing"}};
+  for (const auto& variant : variants) {
+    std::vector<std::string> bare = variant, watched = variant;
+    bare.push_back("probes.enabled=false");
+    for (const std::string& o : every_probe_on()) watched.push_back(o);
+    INFO("variant: " << (variant.empty() ? "default" : variant.front()));
+    const Trajectory reference = observed_trajectory(ks::load_scene(case_path("dam_break"), bare), 400);
+    const Trajectory observed = observed_trajectory(ks::load_scene(case_path("dam_break"), watched), 400);
+    CHECK(reference.events == 0);
+    CHECK(observed.events > 0);  // the probes did look (and said so)
+    REQUIRE(observed.hashes.size() == reference.hashes.size());
+    for (std::size_t s = 0; s < reference.hashes.size(); ++s) {
+      INFO("step " << s);
+      REQUIRE(observed.hashes[s] == reference.hashes[s]);
+    }
+  }
+}
+
+TEST_CASE("the probes block: defaults are resolved, unknown keys and bad values refused", "[probes][scene]") {
+  const ks::Scene scene = ks::load_scene(case_path("dam_break"));
+  CHECK(scene.probes.enabled);
+  CHECK(scene.probes.policy == ks::RunPolicy::stop_at_blow_up);
+  CHECK(scene.resolved["probes"]["policy"] == "stop_at_blow_up");
+  CHECK(scene.resolved["probes"]["kick"]["acceleration_g"] == 100.0);
+  CHECK(scene.resolved["probes"]["f_condition"]["enabled"] == false);
+  const ks::Scene stopping = ks::load_scene(case_path("dam_break"), {"probes.policy=stop_at_kick"});
+  CHECK(stopping.probes.policy == ks::RunPolicy::stop_at_kick);
+
+  auto refused = [](const std::string& assignment, const std::string& path) {
+    try {
+      ks::load_scene(case_path("dam_break"), {assignment});
+    } catch (const ks::SceneError& error) {
+      return std::string(error.what()).find(path) != std::string::npos;
+    }
+    return false;
+  };
+  CHECK(refused("probes.kick.acceleration=5", "probes.kick.acceleration"));
+  CHECK(refused("probes.policy=sometimes", "probes.policy"));
+  CHECK(refused("probes.J.min=1.5", "probes.J.min"));
+  CHECK(refused("probes.energy.window_steps=0", "probes.energy.window_steps"));
+  CHECK(refused("probes.motion.enabled=1", "probes.motion.enabled"));
+}
+
+TEST_CASE("cond(F) in closed form matches the singular values", "[probes]") {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> entry(-2.0, 2.0);
+  for (int k = 0; k < 200; ++k) {
+    ks::Mat<2> F;
+    F << entry(rng), entry(rng), entry(rng), entry(rng);
+    const Eigen::JacobiSVD<ks::Mat<2>> svd(F);
+    const double expected = svd.singularValues()[0] / svd.singularValues()[1];
+    CHECK(ks::condition_number(F) == Approx(expected).epsilon(1e-9));
+  }
+  CHECK(ks::condition_number(ks::Mat<2>(ks::Mat<2>::Identity())) == 1.0);
+  ks::Mat<2> shear;
+  shear << 1.0, 3.0, 0.0, 1.0;  // simple shear of amount 3: cond = ((3 + sqrt(13)) / 2)^2
+  CHECK(ks::condition_number(shear) == Approx(std::pow((3.0 + std::sqrt(13.0)) / 2.0, 2)));
+}
+
+TEST_CASE("an alarm reports once per excursion, again only after rest or escalation", "[probes]") {
+  ks::Alarm alarm;
+  CHECK(alarm.crossed(2.0, 1.0, 0));
+  CHECK_FALSE(alarm.crossed(3.0, 1.0, 1));                              // same excursion
+  CHECK_FALSE(alarm.crossed(0.5, 1.0, 2));                              // back below: re-armed
+  CHECK_FALSE(alarm.crossed(2.0, 1.0, 3));                              // but within the hold-off
+  CHECK(alarm.crossed(25.0, 1.0, 4));                                   // ten times the last report
+  CHECK_FALSE(alarm.crossed(2.0, 1.0, 10 + ks::Alarm::holdoff_steps));  // not re-armed since
+  CHECK_FALSE(alarm.crossed(0.1, 1.0, 11 + ks::Alarm::holdoff_steps));
+  CHECK(alarm.crossed(2.0, 1.0, 12 + ks::Alarm::holdoff_steps));
+}
+
+TEST_CASE("the particle scan follows the engine's re-sorts and measures accelerations by particle",
+          "[probes]") {
+  ks_test::SingleThread one;
+  const ks::Scene scene = ks::load_scene(case_path("dam_break"), {"solver.sort_interval=3"});
+  ks::Simulation<2> sim(scene);
+  ks::ParticleScan<2> scan(sim, {.quiet_window = 50});
+  sim.set_observer(nullptr, scan.needs());
+  // Velocity by id before each step, to compute |dv| / dt independently of the scan's arrays.
+  std::vector<ks::Vec<2>> before(sim.particles().size());
+  for (int s = 0; s < 40; ++s) {
+    for (std::size_t p = 0; p < sim.particles().size(); ++p)
+      before[sim.particles().id[p]] = sim.particles().velocity[p];
+    sim.step();
+    scan.update(sim);
+    double largest = 0.0;
+    for (std::size_t p = 0; p < sim.particles().size(); ++p) {
+      const double a = (sim.particles().velocity[p] - before[sim.particles().id[p]]).norm() / sim.step_dt();
+      largest = std::max(largest, a);
+      // Single-precision history: a relative error of about 1e-7 of the speed per step.
+      REQUIRE(scan.acceleration(p) == Approx(a).margin(1e-5 / sim.step_dt()).epsilon(1e-3));
+    }
+    REQUIRE(scan.totals.acceleration.value == Approx(largest).margin(1e-5 / sim.step_dt()).epsilon(1e-3));
+    // The cells the scan keeps are the particles' cells now.
+    for (std::size_t p = 0; p < sim.particles().size(); ++p)
+      REQUIRE(scan.previous_cell[p] ==
+              ks::ParticleScan<2>::linear_cell(sim.particles().position[p], sim.grid()));
+  }
+  CHECK(sim.resorts() >= 13);
+}
+
+TEST_CASE("the small-mass probe finds the light nodes that carry force", "[probes]") {
+  ks_test::SingleThread one;
+  const ks::Scene scene = ks::load_scene(case_path("dam_break"));
+  ks::Simulation<2> sim(scene);
+  ks::ProbesSpec::SmallMass spec;
+  spec.acceleration_g = 1e300;  // values only
+  ks::SmallMassProbe<2> probe(spec, ks::scene_scales(scene));
+  struct Watch final : ks::StageObserver<2> {
+    ks::SmallMassProbe<2>& probe;
+    ks::EventLog log;
+    int expected_count = 0;
+    double expected_min = 0.0, expected_max = 0.0;
+    explicit Watch(ks::SmallMassProbe<2>& p) : probe(p) {}
+    void at_stage(ks::Stage stage, const ks::Simulation<2>& sim) override {
+      if (stage != ks::Stage::after_grid_update) return;
+      probe.observe(stage, sim, log);
+      // Every physical node of the grid, not only the active box.
+      const ks::Grid<2>& grid = sim.grid();
+      expected_count = 0;
+      expected_min = 1e300, expected_max = 0.0;
+      for (int j = 0; j <= grid.cells[1]; ++j)
+        for (int i = 0; i <= grid.cells[0]; ++i) {
+          const int n = grid.index({i, j});
+          const double m = grid.mass[n], f = grid.force[n].norm();
+          if (m > 0.0 && m < 0.01 * sim.full_cell_mass() && f > 0.0) {
+            ++expected_count;
+            expected_min = std::min(expected_min, m / sim.full_cell_mass());
+            expected_max = std::max(expected_max, f / m);
+          }
+        }
+    }
+  } watch(probe);
+  sim.set_observer(&watch, {});
+  int seen = 0;
+  for (int s = 0; s < 300; ++s) {
+    sim.step();
+    std::vector<double> row;
+    probe.append_values(row);
+    REQUIRE(row[0] == watch.expected_count);
+    if (watch.expected_count > 0) {
+      ++seen;
+      REQUIRE(row[1] == Approx(watch.expected_min));
+      REQUIRE(row[2] == Approx(watch.expected_max / 9.81));
+    }
+  }
+  CHECK(seen > 100);  // the falling column's surface has light nodes nearly every step
+}
