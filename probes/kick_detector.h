@@ -250,10 +250,12 @@ class KickDetector {
                  {"hallmark", quiet && deformed}};
     if (scan_.tracks_condition()) e.details["history"]["peak_cond_F"] = peak_condition;
     e.message = fmt::format(
-        "kick: {} particle(s) around ({}) at {:.3g} g, {:.3g} m/s; {} before (mean speed {:.2g} m/s), peak "
-        "|grad v| {:.3g} 1/s at step {}",
-        region.size(), fmt::format("{:.3f}", fmt::join(centroid.data(), centroid.data() + Dim, ", ")),
-        acceleration_g, max_speed, quiet ? "quiet" : "moving", mean_quiet, peak_grad_v, peak_grad_v_step);
+        "kick{} ({} {:.3g} > {:.3g}): {} particle(s) around ({}) at up to {:.3g} g and {:.3g} m/s; {} before "
+        "(RMS "
+        "speed {:.2g} m/s), peak |grad v| {:.3g} 1/s at step {}",
+        quiet && deformed ? " with the hallmark" : "", primary, value, threshold, region.size(),
+        fmt::format("{:.3f}", fmt::join(centroid.data(), centroid.data() + Dim, ", ")), acceleration_g,
+        max_speed, quiet ? "quiet" : "moving", mean_quiet, peak_grad_v, peak_grad_v_step);
     log.emit(std::move(e));
     ++kicks_;
   }

@@ -124,6 +124,22 @@ TEST_CASE("a good run exits 0 and writes a completed summary with the contract's
   CHECK((summary["first_kick"].is_null() || summary["first_kick"].is_object()));
   CHECK(summary["metrics"].is_object());
   CHECK(fs::exists(out_dir / "series.csv"));
+  CHECK(fs::exists(out_dir / "events.jsonl"));
+  CHECK(summary["events"]["by_probe"].contains("kick_detector"));
+}
+
+TEST_CASE("the flag --policy stop_at_kick ends a kicking run with status kicked and exit code 0", "[cli]") {
+  TemporaryDirectory temporary;
+  const fs::path out_dir = temporary.path() / "out";
+  const CommandResult result = run_kickscope(case_file("dam_break"), out_dir,
+                                             "--threads 1 --policy stop_at_kick --set solver.dt=0.002");
+  INFO("kickscope said: " << result.output);
+  REQUIRE(result.exit_code == 0);
+  const nlohmann::json summary = read_summary(out_dir);
+  CHECK(summary["status"] == "kicked");
+  CHECK(summary["first_kick"]["step"] == summary["steps"]);
+  CHECK(summary["first_kick"].contains("region"));
+  CHECK(result.output.find("kick") != std::string::npos);  // the terminal line
 }
 
 TEST_CASE("bad input exits 2, names the JSON path and creates no output folder", "[cli]") {

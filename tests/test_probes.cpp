@@ -1,5 +1,7 @@
 // Probes (probes/): they observe and never change the run; each value they report is checked against a
 // direct computation on the same state.
+#include <omp.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
@@ -205,4 +207,34 @@ TEST_CASE("the small-mass probe finds the light nodes that carry force", "[probe
     }
   }
   CHECK(seen > 100);  // the falling column's surface has light nodes nearly every step
+}
+
+TEST_CASE("probe values and events are the same for any thread count", "[probes][determinism]") {
+  std::vector<std::string> overrides = every_probe_on();
+  overrides.push_back("materials.water.viscosity=0");
+  const ks::Scene scene = ks::load_scene(case_path("dam_break"), overrides);
+  auto record = [&](int threads) {
+    const int previous = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    ks::Simulation<2> sim(scene);
+    ks::ProbeSet<2> probes(scene, sim);
+    sim.set_observer(&probes, probes.needs());
+    std::vector<double> values;
+    for (int s = 0; s < 300; ++s) {
+      sim.step();
+      probes.append_values(values);
+    }
+    std::string events;
+    for (const ks::Event& e : probes.log().events()) events += e.to_json().dump() + "\n";
+    omp_set_num_threads(previous);
+    return std::make_pair(values, events);
+  };
+  const auto one = record(1), two = record(2);
+  CHECK_FALSE(one.second.empty());
+  CHECK(one.second == two.second);
+  REQUIRE(one.first.size() == two.first.size());
+  for (std::size_t k = 0; k < one.first.size(); ++k) {
+    if (std::isnan(one.first[k]) && std::isnan(two.first[k])) continue;
+    REQUIRE(one.first[k] == two.first[k]);
+  }
 }

@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
   run->add_option("--threads", threads, "OpenMP threads (results are bit-identical for any count)")
       ->check(CLI::Range(1, 256));
   run->add_option("--end-time", end_time, "override end_time, s (validated like the scene's end_time)");
+  std::string policy;
+  run->add_option("--policy", policy,
+                  "what ends a run early: continue, stop_at_kick or stop_at_blow_up (default)");
 
   try {
     app.parse(argc, argv);
@@ -33,6 +36,7 @@ int main(int argc, char** argv) {
 
   try {
     if (!end_time.empty()) overrides.push_back("end_time=" + end_time);
+    if (!policy.empty()) overrides.push_back("probes.policy=" + policy);
     const ks::Scene scene = ks::load_scene(case_file, overrides);
     ks::RunOptions options{out_dir, case_file, threads, static_cast<bool>(isatty(fileno(stderr)))};
     const ks::RunOutcome outcome = ks::run_case(scene, options);

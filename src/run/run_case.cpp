@@ -288,9 +288,22 @@ std::string format_summary(const nlohmann::json& s, const std::filesystem::path&
   text += fmt::format("  extremes    J in [{:.4f}, {:.4f}], max speed {:.3f} m/s, max effective CFL {:.3f}\n",
                       m["min_J"].get<double>(), m["max_J"].get<double>(), m["max_speed"].get<double>(),
                       m["max_effective_cfl"].get<double>());
+  const nlohmann::json& kick = s["first_kick"];
+  if (s["scene"]["probes"]["enabled"].get<bool>()) {
+    std::string counts;
+    for (const auto& [probe, count] : s["events"]["by_probe"].items())
+      if (count.get<int>() > 0)
+        counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", probe, count.get<int>());
+    text += fmt::format("  events      {} in events.jsonl{}\n", s["events"]["total"].get<long long>(),
+                        counts.empty() ? "" : " (" + counts + ")");
+    text += kick.is_null()
+                ? std::string("  first kick  none\n")
+                : fmt::format("  first kick  step {}, t = {:.5g} s: {}\n", kick["step"].get<long long>(),
+                              kick["time"].get<double>(), kick["message"].get<std::string>());
+  }
   text += fmt::format("  state hash  {}\n", s["state_hash"].get<std::string>());
   text += fmt::format(
-      "  output      {}/  summary.json, series.csv{}\n", out_dir.string(),
+      "  output      {}/  summary.json, series.csv, events.jsonl{}\n", out_dir.string(),
       s["outputs"]["frames_written"].get<int>() > 0
           ? fmt::format(", frames.h5 + frames.xdmf ({} frames)", s["outputs"]["frames_written"].get<int>())
           : "");
