@@ -1,5 +1,6 @@
 #pragma once
-// The command line the benchmarks share: [--steps N] [--repeats R] [--set a.b=v ...], and their median.
+// The command line the benchmarks share: [--steps N] [--repeats R] [--set a.b=v ...] [--full], and their
+// median.
 #include <algorithm>
 #include <cstring>
 #include <string>
@@ -10,10 +11,11 @@ namespace ks_bench {
 struct Options {
   int steps, repeats = 5;
   std::vector<std::string> overrides;
+  bool full = false;  // --full: whole runs of the reference case rather than a window of steps
 };
 
 inline Options parse_options(int argc, char** argv, int default_steps) {
-  Options options{default_steps, 5, {}};
+  Options options{default_steps, 5, {}, false};
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--steps") && a + 1 < argc)
       options.steps = std::stoi(argv[++a]);
@@ -21,6 +23,8 @@ inline Options parse_options(int argc, char** argv, int default_steps) {
       options.repeats = std::stoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--set") && a + 1 < argc)
       options.overrides.push_back(argv[++a]);
+    else if (!std::strcmp(argv[a], "--full"))
+      options.full = true;
   }
   return options;
 }

@@ -1,7 +1,11 @@
-// Probe cost benchmark (not a test): wall time per step of the reference case with no probes, with the
-// default probe set and kick detector, and with each probe alone, on 1 and 2 threads (median of repeats).
-// The target: the default set adds at most 10 % to the engine's time.
+// Probe cost benchmark (not a test). The target: the default probe set adds at most 10 % to the
+// wall time of the reference case.
 //   build/bin/kickscope_probe_bench [--steps N] [--repeats R] [--set a.b=v ...]
+//     wall time per step over N steps, with no probes, the default set, and each probe alone, on 1 and 2
+//     threads (median of R repeats);
+//   build/bin/kickscope_probe_bench --full [--repeats R]
+//     the whole reference case as `kickscope run` does it (series, events, frames), with and without
+//     probes, alternating, on 1 and 2 threads (median wall seconds of R runs each).
 #include <fmt/format.h>
 #include <omp.h>
 
@@ -13,6 +17,7 @@
 
 #include "bench_options.h"
 #include "probes/probe_set.h"
+#include "run/run_case.h"
 #include "scene/scene.h"
 #include "stepper/simulation.h"
 
@@ -33,10 +38,34 @@ double step_microseconds(const ks::Scene& scene, int threads, int warmup, int st
   return 1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / steps;
 }
 
+int full_runs(const ks_bench::Options& options) {
+  const std::string case_file = std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json";
+  const std::filesystem::path out = std::filesystem::temp_directory_path() / "kickscope-probe-bench";
+  fmt::print("kickscope probe cost, the whole reference case (cases/dam_break.json) as kickscope run does it, "
+             "median of {}\n{:<10} {:>16} {:>18} {:>8}\n",
+             options.repeats, "threads", "no probes, s", "default probes, s", "cost");
+  for (const int threads : {1, 2}) {
+    std::vector<double> bare, probed;
+    for (int r = 0; r < options.repeats; ++r)
+      for (const bool on : {false, true}) {
+        std::vector<std::string> overrides = options.overrides;
+        overrides.push_back(on ? "probes.enabled=true" : "probes.enabled=false");
+        const ks::Scene scene = ks::load_scene(case_file, overrides);
+        const double wall = ks::run_case(scene, {out, case_file, threads, false}).summary["wall_seconds"];
+        (on ? probed : bare).push_back(wall);
+      }
+    const double b = ks_bench::median(bare), p = ks_bench::median(probed);
+    fmt::print("{:<10} {:>16.2f} {:>18.2f} {:>+7.1f}%\n", threads, b, p, 100.0 * (p / b - 1.0));
+  }
+  std::filesystem::remove_all(out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const ks_bench::Options options = ks_bench::parse_options(argc, argv, 2000);
+  if (options.full) return full_runs(options);
   const int steps = options.steps, repeats = options.repeats;
   const std::vector<std::string>& extra = options.overrides;
   const std::vector<std::string> probes = {"small_mass", "energy", "f_condition",    "grid_crossing", "J",

@@ -83,7 +83,7 @@ class ParticleScan {
     previous_velocity.resize(n);
     previous_cell.resize(n);
     for (std::size_t p = 0; p < n; ++p) {
-      previous_velocity[p] = particles.velocity[p].template cast<float>();
+      previous_velocity[p] = particles.velocity[p];
       previous_cell[p] = linear_cell(particles.position[p], sim.grid());
     }
     recent_speed2.assign(n, 0.0f);
@@ -103,7 +103,7 @@ class ParticleScan {
   bool history_step(std::int64_t step) const { return step % history_interval == 0; }
 
   void update(const Simulation<Dim>& sim) {
-    constexpr int chunk = 512;
+    constexpr int chunk = 256;  // 25 chunks for the reference case: an even split over two threads
     const Particles<Dim>& particles = sim.particles();
     if (sim.resorts() != resorts_) follow_resort(particles.id, sim.resorts());
     const Grid<Dim>& grid = sim.grid();
@@ -124,7 +124,7 @@ class ParticleScan {
         sample_history && !sim.velocity_gradient().empty() ? sim.velocity_gradient().data() : nullptr;
     const Mat<Dim>* const deformation =
         sample_history && limits_.track_condition ? sim.deformation_gradient().data() : nullptr;
-    Eigen::Matrix<float, Dim, 1>* const last_velocity = previous_velocity.data();
+    Vec<Dim>* const last_velocity = previous_velocity.data();
     float* const recent = recent_speed2.data();
     float* const change2 = velocity_change2_.data();
     float* const peak_rate = peak_grad_v.data();
@@ -150,9 +150,9 @@ class ParticleScan {
       ScanExtreme hardest, stiffest;
       for (int p = c * chunk; p < std::min(n, (c + 1) * chunk); ++p) {
         const Vec<Dim> v = velocity[p];
-        const double dv2 = (v - last_velocity[p].template cast<double>()).squaredNorm(),
+        const double dv2 = (v - last_velocity[p]).squaredNorm(),
                      speed2 = v.squaredNorm();
-        last_velocity[p] = v.template cast<float>();
+        last_velocity[p] = v;
         change2[p] = static_cast<float>(dv2);
         const float before = recent[p];
         recent[p] = before + blend * (static_cast<float>(speed2) - before);
@@ -246,7 +246,7 @@ class ParticleScan {
   }
 
   // In the particles' array order (index p of sim.particles()).
-  std::vector<Eigen::Matrix<float, Dim, 1>> previous_velocity;  // m/s, after the last update
+  std::vector<Vec<Dim>> previous_velocity;  // m/s, after the last update
   std::vector<float> recent_speed2;  // mean |v|^2 over the quiet window (exponential), m^2/s^2
   std::vector<float> peak_grad_v;    // max of |L|_F on history steps, 1/s
   std::vector<std::int64_t> peak_grad_v_step;
@@ -308,7 +308,7 @@ class ParticleScan {
   void reorder(std::vector<T>& array) {
     gather(array, source_, std::get<std::vector<T>>(scratch_));
   }
-  std::tuple<std::vector<Eigen::Matrix<float, Dim, 1>>, std::vector<float>, std::vector<std::int64_t>,
+  std::tuple<std::vector<Vec<Dim>>, std::vector<float>, std::vector<std::int64_t>,
              std::vector<int>>
       scratch_;
 

@@ -76,7 +76,9 @@ class PressureNoiseProbe final : public Probe<Dim> {
       });
     }
     smoothed_.resize(particles.size());
-    for (std::size_t p = 0; p < particles.size(); ++p) {
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t p = 0; p < n; ++p) {
       const Stencil<Dim, QuadraticBSplineKernel> stencil(kernel, particles.position[p], grid.h, grid.cells);
       const int base = grid.index(stencil.base);
       double sum = 0.0, weight = 0.0;

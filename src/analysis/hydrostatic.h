@@ -48,13 +48,15 @@ std::vector<double> column_weight_pressure(const Particles<Dim>& particles, doub
 
   const double area = std::pow(cell_size, Dim - 1);
   auto height = [&](std::size_t p) { return particles.position[p][Dim - 1]; };
-  std::vector<double> pressure(n, 0.0), mass_above;
-  for (std::size_t c = 0; c < columns; ++c) {
+  std::vector<double> pressure(n, 0.0);
+  // Columns are independent: each writes only its own particles' pressures.
+#pragma omp parallel for schedule(dynamic, 4)
+  for (std::ptrdiff_t c = 0; c < static_cast<std::ptrdiff_t>(columns); ++c) {
     const auto first = members.begin() + start[c], last = members.begin() + start[c + 1];
     std::stable_sort(first, last, [&](std::size_t a, std::size_t b) { return height(a) > height(b); });
     const std::size_t count = static_cast<std::size_t>(last - first);
     // mass_above[k]: the mass of the column's first k particles, all at least as high as the k-th.
-    mass_above.assign(count + 1, 0.0);
+    std::vector<double> mass_above(count + 1, 0.0);
     for (std::size_t k = 0; k < count; ++k) mass_above[k + 1] = mass_above[k] + particles.mass[first[k]];
     std::size_t top = 0, bottom = 0;  // the window of members within half a layer of y_p
     for (std::size_t k = 0; k < count; ++k) {

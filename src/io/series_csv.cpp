@@ -34,7 +34,7 @@ void SeriesWriter::row(const std::vector<double>& values, const std::string& has
   }
   line_.clear();
   auto out = fmt::appender(line_);
-  for (const double value : values) out = fmt::format_to(out, "{:.17g},", value);
+  for (const double value : values) out = fmt::format_to(out, "{},", value);
   fmt::format_to(out, "{}\n", hash_hex);
   out_.write(line_.data(), static_cast<std::streamsize>(line_.size()));
   if (!out_) throw IoError(fmt::format("{}: cannot write series row", path_.string()));

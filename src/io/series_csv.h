@@ -18,7 +18,7 @@ class SeriesWriter {
   ~SeriesWriter();
 
   // One row; values.size() must equal the number of given columns (else std::invalid_argument).
-  // Doubles are written with 17 significant digits, so they parse back bit-exact; hash_hex (the
+  // Doubles are written in their shortest form that parses back bit-exact; hash_hex (the
   // 16 hex digits of the state hash) is written verbatim.
   void row(const std::vector<double>& values, const std::string& hash_hex);
   void flush();

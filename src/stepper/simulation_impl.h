@@ -496,9 +496,11 @@ std::vector<double> Simulation<Dim>::particle_pressures() const {
 template <int Dim>
 void Simulation<Dim>::particle_pressures(std::vector<double>& pressures) const {
   pressures.resize(particles_.size());
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pressures.size());
   std::visit(
       [&](const auto& eos) {
-        for (std::size_t p = 0; p < pressures.size(); ++p) pressures[p] = eos.pressure(particles_.J[p]);
+#pragma omp parallel for schedule(static)
+        for (std::ptrdiff_t p = 0; p < n; ++p) pressures[p] = eos.pressure(particles_.J[p]);
       },
       eos_);
 }
