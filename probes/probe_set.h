@@ -81,6 +81,7 @@ class ProbeSet final : public StageObserver<Dim> {
 
   const EventLog& log() const { return log_; }
   bool kicked() const { return detector_ && detector_->kicked(); }
+  std::size_t kicks() const { return detector_ ? static_cast<std::size_t>(detector_->kicks()) : 0; }
   // Events per probe (the kick detector's under "kick_detector"), for the summary.
   std::map<std::string, int> event_counts() const {
     std::map<std::string, int> counts;

@@ -4,6 +4,7 @@ add_library(kickscope_engine
   io/series_csv.cpp
   io/frames_hdf5.cpp
   io/summary.cpp
+  io/checkpoint_hdf5.cpp
   stepper/simulation_2d.cpp
   stepper/simulation_3d.cpp
 )

@@ -12,6 +12,7 @@ add_executable(kickscope_tests
   test_cli.cpp
   test_probes.cpp
   test_kick_detection.cpp
+  test_checkpoint.cpp
 )
 target_link_libraries(kickscope_tests PRIVATE kickscope_run Catch2::Catch2)
 target_compile_definitions(kickscope_tests PRIVATE

@@ -142,6 +142,40 @@ TEST_CASE("the flag --policy stop_at_kick ends a kicking run with status kicked 
   CHECK(result.output.find("kick") != std::string::npos);  // the terminal line
 }
 
+TEST_CASE("kickscope run --resume DIR continues a stopped run to the straight run's state hash", "[cli]") {
+  TemporaryDirectory temporary;
+  const fs::path straight = temporary.path() / "straight", stopped = temporary.path() / "stopped";
+  const std::string every_100 =
+      "--threads 1 --set output.checkpoint_interval=100 --set output.frame_interval=0";
+  REQUIRE(
+      run_kickscope(case_file("column_oscillation"), straight, every_100 + " --end-time 0.05").exit_code ==
+      0);
+  REQUIRE(run_kickscope(case_file("column_oscillation"), stopped, every_100 + " --end-time 0.03").exit_code ==
+          0);
+  const fs::path log = temporary.path() / "resume.log";
+  const std::string command = shell_quoted(KICKSCOPE_BINARY) + " run --resume " +
+                              shell_quoted(stopped.string()) + " --threads 2 --end-time 0.05 > " +
+                              shell_quoted(log.string()) + " 2>&1";
+  const int status = std::system(command.c_str());
+  INFO("kickscope said: " << read_text(log));
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  CHECK(read_summary(stopped)["state_hash"] == read_summary(straight)["state_hash"]);
+  CHECK(read_summary(stopped)["resumed_from"]["step"].get<long>() > 0);
+
+  const std::string with_set = shell_quoted(KICKSCOPE_BINARY) + " run --resume " +
+                               shell_quoted(stopped.string()) + " --set solver.cfl=0.1 > " +
+                               shell_quoted(log.string()) + " 2>&1";
+  const int refused = std::system(with_set.c_str());
+  CHECK(WEXITSTATUS(refused) == 2);
+  const std::string nothing = shell_quoted(KICKSCOPE_BINARY) + " run --resume " +
+                              shell_quoted((temporary.path() / "none").string()) + " > " +
+                              shell_quoted(log.string()) + " 2>&1";
+  const int missing = std::system(nothing.c_str());
+  CHECK(WEXITSTATUS(missing) == 1);
+  CHECK(read_text(log).find("cannot resume") != std::string::npos);
+}
+
 TEST_CASE("bad input exits 2, names the JSON path and creates no output folder", "[cli]") {
   const fs::path good_case = case_file("column_oscillation");
   SECTION("an unknown key in a --set") {

@@ -54,7 +54,7 @@ LabelledRun run_labelled(const std::string& case_name, const std::vector<std::st
   all.push_back("output.frame_interval=0");
   const ks::Scene scene = ks::load_scene(case_path(case_name), all);
   LabelledRun run;
-  run.summary = ks::run_case(scene, {out, case_name, 1, false}).summary;
+  run.summary = ks::run_case(scene, {out, case_name, 1, false, {}}).summary;
   std::ifstream events(out / "events.jsonl");
   for (std::string line; std::getline(events, line);) {
     run.events.push_back(json::parse(line));

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 
 #include "core/errors.h"
 #include "run/run_case.h"
@@ -17,8 +18,12 @@ int main(int argc, char** argv) {
   int threads = 1;
   std::string end_time;
   CLI::App* run = app.add_subcommand("run", "run a case and write summary.json, series.csv and frames");
-  run->add_option("case", case_file, "scene file (cases/*.json)")->required();
-  run->add_option("--out", out_dir, "output folder")->required();
+  std::string resume;
+  auto* case_option = run->add_option("case", case_file, "scene file (cases/*.json)");
+  auto* out_option = run->add_option("--out", out_dir, "output folder");
+  auto* resume_option = run->add_option(
+      "--resume", resume, "continue the run in this folder (or from this checkpoint file) bit for bit");
+  resume_option->excludes(case_option)->excludes(out_option);
   run->add_option("--set", overrides, "override a scene field, e.g. --set solver.kernel=gimp (repeatable)");
   run->add_option("--threads", threads, "OpenMP threads (results are bit-identical for any count)")
       ->check(CLI::Range(1, 256));
@@ -34,11 +39,39 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
+  if (resume.empty() && (case_file.empty() || out_dir.empty())) {
+    std::fprintf(stderr, "kickscope run: give CASE and --out DIR, or --resume DIR\n");
+    return 2;
+  }
+  if (!resume.empty() && !overrides.empty()) {
+    std::fprintf(stderr, "kickscope run --resume: the variant is the checkpoint's (--set would change it)\n");
+    return 2;
+  }
+
   try {
     if (!end_time.empty()) overrides.push_back("end_time=" + end_time);
     if (!policy.empty()) overrides.push_back("probes.policy=" + policy);
-    const ks::Scene scene = ks::load_scene(case_file, overrides);
-    ks::RunOptions options{out_dir, case_file, threads, static_cast<bool>(isatty(fileno(stderr)))};
+    std::filesystem::path checkpoint;
+    if (!resume.empty()) {
+      std::vector<std::string> skipped;
+      if (!std::filesystem::exists(resume))
+        throw ks::IoError("cannot resume: no run folder or checkpoint at " + resume);
+      if (std::filesystem::is_directory(resume)) {
+        out_dir = resume;
+        checkpoint = ks::newest_usable_checkpoint(resume, skipped);
+      } else {
+        checkpoint = resume;
+        out_dir = std::filesystem::path(resume).parent_path().parent_path().string();
+      }
+      for (const std::string& why : skipped) std::fprintf(stderr, "kickscope: skipped %s\n", why.c_str());
+      std::fprintf(stderr, "kickscope: resuming from %s\n", checkpoint.string().c_str());
+      case_file = checkpoint.string();
+    }
+    const ks::Scene scene = checkpoint.empty()
+                                ? ks::load_scene(case_file, overrides)
+                                : ks::parse_scene(ks::checkpoint_scene(checkpoint), overrides, "resumed");
+    ks::RunOptions options{out_dir, case_file, threads, static_cast<bool>(isatty(fileno(stderr))),
+                           checkpoint};
     const ks::RunOutcome outcome = ks::run_case(scene, options);
     std::fputs(ks::format_summary(outcome.summary, out_dir).c_str(), stdout);
     return 0;

@@ -16,8 +16,6 @@ namespace ks {
 namespace {
 
 constexpr std::string_view kFormat = "kickscope-frames-1";
-constexpr std::string_view kH5Name = "frames.h5";
-constexpr std::string_view kXdmfName = "frames.xdmf";
 
 // Writes a count (x components) dataset; a 1-component field stays one-dimensional.
 void write_dataset(H5::Group& group, const std::string& name, const H5::PredType& type, std::size_t count,
@@ -40,14 +38,14 @@ std::string_view attribute_type(int components, int dimension) {
   return "Matrix";
 }
 
-// A DataItem pointing at a dataset of frames.h5.
-std::string hdf_data_item(std::string_view dataset, std::size_t count, int components,
-                          std::string_view number_type, int precision) {
+// A DataItem pointing at a dataset of the frames' HDF5 file.
+std::string hdf_data_item(std::string_view h5_name, std::string_view dataset, std::size_t count,
+                          int components, std::string_view number_type, int precision) {
   const std::string dims =
       components == 1 ? fmt::format("{}", count) : fmt::format("{} {}", count, components);
   return fmt::format(
       R"(<DataItem Dimensions="{}" NumberType="{}" Precision="{}" Format="HDF">{}:{}</DataItem>)", dims,
-      number_type, precision, kH5Name, dataset);
+      number_type, precision, h5_name, dataset);
 }
 
 // Vertex i of the polyvertex is particle i. Without this list the XDMF3 readers of ParaView build no cells
@@ -64,8 +62,8 @@ std::string connectivity_dataset(H5::H5File& file, std::size_t count) {
 
 }  // namespace
 
-FrameWriter::FrameWriter(const std::filesystem::path& dir, int dimension)
-    : h5_path_(dir / kH5Name), xdmf_path_(dir / kXdmfName), dimension_(dimension) {
+FrameWriter::FrameWriter(const std::filesystem::path& dir, int dimension, const std::string& stem)
+    : h5_path_(dir / (stem + ".h5")), xdmf_path_(dir / (stem + ".xdmf")), dimension_(dimension) {
   if (dimension != 2 && dimension != 3) {
     throw std::invalid_argument(fmt::format("FrameWriter: dimension must be 2 or 3, got {}", dimension));
   }
@@ -120,7 +118,8 @@ void FrameWriter::append_xdmf_grid(const std::string& frame, double time, std::s
                                    const std::string& connectivity, const std::vector<FrameField>& fields) {
   const std::string group = "/frames/" + frame + "/";
   auto out = std::back_inserter(xdmf_grids_);
-  fmt::format_to(out, R"(      <Grid Name="step_{0}" GridType="Uniform">
+  fmt::format_to(
+      out, R"(      <Grid Name="step_{0}" GridType="Uniform">
         <Time Value="{1}"/>
         <Topology TopologyType="Polyvertex" NumberOfElements="{2}" NodesPerElement="1">
           {3}
@@ -132,17 +131,18 @@ void FrameWriter::append_xdmf_grid(const std::string& frame, double time, std::s
           {6}
         </Attribute>
 )",
-                 frame, time, count, hdf_data_item(connectivity, count, 1, "UInt", 4),
-                 dimension_ == 2 ? "XY" : "XYZ",
-                 hdf_data_item(group + "position", count, dimension_, "Float", 8),
-                 hdf_data_item(group + "id", count, 1, "UInt", 4));
+      frame, time, count, hdf_data_item(h5_path_.filename().string(), connectivity, count, 1, "UInt", 4),
+      dimension_ == 2 ? "XY" : "XYZ",
+      hdf_data_item(h5_path_.filename().string(), group + "position", count, dimension_, "Float", 8),
+      hdf_data_item(h5_path_.filename().string(), group + "id", count, 1, "UInt", 4));
   for (const FrameField& field : fields) {
-    fmt::format_to(out, R"(        <Attribute Name="{}" AttributeType="{}" Center="Node">
+    fmt::format_to(
+        out, R"(        <Attribute Name="{}" AttributeType="{}" Center="Node">
           {}
         </Attribute>
 )",
-                   field.name, attribute_type(field.components, dimension_),
-                   hdf_data_item(group + field.name, count, field.components, "Float", 8));
+        field.name, attribute_type(field.components, dimension_),
+        hdf_data_item(h5_path_.filename().string(), group + field.name, count, field.components, "Float", 8));
   }
   fmt::format_to(out, "      </Grid>\n");
 }

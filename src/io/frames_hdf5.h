@@ -28,8 +28,8 @@ struct FrameField {
 // the frames it wrote readable.
 class FrameWriter {
  public:
-  // Creates (truncates) DIR/frames.h5 and DIR/frames.xdmf; DIR must exist. dimension is 2 or 3.
-  FrameWriter(const std::filesystem::path& dir, int dimension);
+  // Creates (truncates) DIR/STEM.h5 and DIR/STEM.xdmf; DIR must exist. dimension is 2 or 3.
+  FrameWriter(const std::filesystem::path& dir, int dimension, const std::string& stem = "frames");
   ~FrameWriter();
 
   // Appends one frame: positions (count * dimension doubles, particle-major), ids (count) and extra

@@ -2,7 +2,9 @@
 
 #include <fmt/ranges.h>
 
+#include <fstream>
 #include <stdexcept>
+#include <string>
 
 #include "core/errors.h"
 
@@ -21,6 +23,23 @@ SeriesWriter::SeriesWriter(const std::filesystem::path& file, std::vector<std::s
   out_.open(file, std::ios::trunc);
   out_ << fmt::format("{}\n", fmt::join(columns, ","));
   if (!out_) throw IoError(fmt::format("{}: cannot create series file", path_.string()));
+}
+
+SeriesWriter::SeriesWriter(const std::filesystem::path& file, std::vector<std::string> columns,
+                           double last_step)
+    : path_(file), value_columns_(columns.size()) {
+  columns.emplace_back("state_hash");
+  std::ifstream in(file);
+  std::string header, line, kept;
+  if (!std::getline(in, header) || header != fmt::format("{}", fmt::join(columns, ",")))
+    throw IoError(fmt::format("{}: no series with this run's columns to continue", path_.string()));
+  kept = header + "\n";
+  while (std::getline(in, line))
+    if (std::stod(line.substr(0, line.find(','))) <= last_step) kept += line + "\n";
+  in.close();
+  out_.open(file, std::ios::trunc);
+  out_ << kept;
+  if (!out_) throw IoError(fmt::format("{}: cannot rewrite series file", path_.string()));
 }
 
 SeriesWriter::~SeriesWriter() {

@@ -14,6 +14,9 @@ class SeriesWriter {
   // Creates (truncates) the file and writes the header: the given column names, then `state_hash`.
   // A name with a comma, quote or newline is a std::invalid_argument.
   SeriesWriter(const std::filesystem::path& file, std::vector<std::string> columns);
+  // Continues `file` (a resumed run): it must exist and have this header; rows after `last_step` (the
+  // first column) are dropped, new rows are appended. Throws IoError.
+  SeriesWriter(const std::filesystem::path& file, std::vector<std::string> columns, double last_step);
   // Flushes, but cannot report a failure: call flush() first where a lost tail matters.
   ~SeriesWriter();
 

@@ -8,9 +8,11 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 
 #include "core/errors.h"
 #include "core/state_hash.h"
+#include "io/checkpoint_hdf5.h"
 #include "io/frames_hdf5.h"
 #include "io/series_csv.h"
 #include "io/summary.h"
@@ -55,7 +57,16 @@ void series_row(const Simulation<Dim>& sim, const ProbeSet<Dim>* probes, std::ve
 // events.jsonl, one event a line, written as the events come (flushed: a run killed mid-way keeps them).
 class EventFile {
  public:
-  explicit EventFile(const std::filesystem::path& file) : path_(file), out_(file, std::ios::trunc) {
+  // Starts the file, or, resuming after `last_step`, keeps the events up to that step.
+  EventFile(const std::filesystem::path& file, std::optional<std::int64_t> last_step) : path_(file) {
+    std::string kept;
+    if (last_step) {
+      std::ifstream in(file);
+      for (std::string line; std::getline(in, line);)
+        if (nlohmann::json::parse(line)["step"].get<std::int64_t>() <= *last_step) kept += line + '\n';
+    }
+    out_.open(file, std::ios::trunc);
+    out_ << kept;
     if (!out_) throw IoError("cannot write " + file.string());
   }
   // Writes the log's events not written yet; prints a line for each kick to stderr.
@@ -75,6 +86,55 @@ class EventFile {
   std::filesystem::path path_;
   std::ofstream out_;
   std::size_t written_ = 0;
+};
+
+// The rolling checkpoints of a run: one every checkpoint_interval steps in DIR/checkpoints/, the newest
+// checkpoints_kept of them kept, and those a kick pinned (the two newest when it was found) kept besides.
+template <int Dim>
+class CheckpointRing {
+ public:
+  // Takes over the checkpoints already in the folder (a resumed run).
+  CheckpointRing(const std::filesystem::path& dir, const OutputSpec& output, double initial_energy)
+      : dir_(dir / "checkpoints"),
+        interval_(output.checkpoint_interval),
+        kept_(output.checkpoints_kept),
+        initial_energy_(initial_energy) {
+    if (interval_ > 0) std::filesystem::create_directories(dir_);
+    ring_ = list_checkpoints(dir_);
+  }
+
+  void after_step(const Simulation<Dim>& sim, const nlohmann::json& scene) {
+    if (interval_ == 0 || sim.clock().step % interval_ != 0) return;
+    const Checkpoint<Dim> checkpoint{sim.particles(), sim.clock(),      sim.dissipated_energy(),
+                                     initial_energy_, sim.resorts(),    hash_hex(sim.state_hash()),
+                                     scene,           KICKSCOPE_VERSION};
+    const std::filesystem::path file = dir_ / checkpoint_name(sim.clock().step);
+    write_checkpoint(file, checkpoint);
+    if (std::find(ring_.begin(), ring_.end(), file) == ring_.end()) ring_.push_back(file);
+    ++written_;
+    while (static_cast<int>(ring_.size()) > kept_) {
+      if (std::find(pinned_.begin(), pinned_.end(), ring_.front()) == pinned_.end())
+        std::filesystem::remove(ring_.front());
+      ring_.erase(ring_.begin());
+    }
+  }
+  // A kick was found: the checkpoints before it must survive the ring for its replay.
+  void pin_newest() {
+    for (auto it = ring_.rbegin(); it != ring_.rend() && it - ring_.rbegin() < 2; ++it)
+      if (std::find(pinned_.begin(), pinned_.end(), *it) == pinned_.end()) pinned_.push_back(*it);
+  }
+  nlohmann::json summary() const {
+    nlohmann::json pinned = nlohmann::json::array();
+    for (const auto& file : pinned_) pinned.push_back(file.filename().string());
+    return {{"folder", interval_ > 0 ? "checkpoints" : ""}, {"written", written_}, {"pinned", pinned}};
+  }
+
+ private:
+  std::filesystem::path dir_;
+  int interval_, kept_;
+  double initial_energy_;
+  std::vector<std::filesystem::path> ring_, pinned_;
+  int written_ = 0;
 };
 
 nlohmann::json first_kick_json(const EventLog& log) {
@@ -139,6 +199,15 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   omp_set_num_threads(std::max(1, options.threads));
   std::filesystem::create_directories(options.out_dir);
   Simulation<Dim> sim(scene);
+  double initial_energy = sim.measures().total_energy();
+  std::optional<std::int64_t> resumed_at;
+  if (!options.resume_from.empty()) {
+    Checkpoint<Dim> checkpoint = read_checkpoint<Dim>(options.resume_from);
+    resumed_at = checkpoint.clock.step;
+    initial_energy = checkpoint.initial_energy;
+    sim.restore(std::move(checkpoint.particles), checkpoint.clock, checkpoint.dissipated_energy,
+                checkpoint.resorts);
+  }
   std::unique_ptr<ProbeSet<Dim>> probes;
   if (scene.probes.enabled) {
     probes = std::make_unique<ProbeSet<Dim>>(scene, sim);
@@ -147,18 +216,26 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   std::vector<std::string> columns = kSeriesColumns;
   if (probes)
     for (std::string& column : probes->columns()) columns.push_back(std::move(column));
-  SeriesWriter series(options.out_dir / "series.csv", columns);
-  EventFile events(options.out_dir / "events.jsonl");
+  SeriesWriter series = resumed_at ? SeriesWriter(options.out_dir / "series.csv", columns, *resumed_at)
+                                   : SeriesWriter(options.out_dir / "series.csv", columns);
+  EventFile events(options.out_dir / "events.jsonl", resumed_at);
+  CheckpointRing<Dim> checkpoints(options.out_dir, scene.output, initial_energy);
+  std::size_t kicks_seen = 0;
   std::vector<double> row;
-  FrameWriter frames(options.out_dir, Dim);
-  const double initial_energy = sim.measures().total_energy();
+  // A resumed run's frames go to a file of their own (the first run's stay as they were).
+  const std::string frame_stem = resumed_at ? fmt::format("frames-resumed-{:09d}", *resumed_at) : "frames";
+  FrameWriter frames(options.out_dir, Dim, frame_stem);
   RunExtremes extremes;
   extremes.add(sim.measures(), 0.0);
-  series_row(sim, probes.get(), row);
-  series.row(row, hash_hex(sim.state_hash()));
+  if (!resumed_at) {
+    series_row(sim, probes.get(), row);
+    series.row(row, hash_hex(sim.state_hash()));
+  }
   const double frame_interval = scene.output.frame_interval;
-  if (frame_interval > 0.0) write_frame(frames, sim);
+  if (frame_interval > 0.0 && !resumed_at) write_frame(frames, sim);
   double next_frame_time = frame_interval;
+  while (frame_interval > 0.0 && next_frame_time <= sim.clock().time * (1.0 + 1e-12))
+    next_frame_time += frame_interval;
 
   ProgressLine progress(options.progress);
   std::string status = "completed", reason;
@@ -176,6 +253,11 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
         measures.state_unusable || (!measures.blow_up_reason.empty() && policy != RunPolicy::continue_run);
     const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes && probes->kicked();
     if (probes) events.write_new(probes->log(), options.progress);
+    checkpoints.after_step(sim, scene.resolved);
+    if (probes && probes->kicks() > kicks_seen) {
+      kicks_seen = probes->kicks();
+      checkpoints.pin_newest();
+    }
     if (blew_up || stop_for_kick || sim.clock().step % scene.output.series_interval == 0 ||
         sim.reached_end_time()) {
       series_row(sim, probes.get(), row);
@@ -235,10 +317,13 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
       {"outputs",
        {{"series", "series.csv"},
         {"events", "events.jsonl"},
-        {"frames", frame_interval > 0.0 ? "frames.xdmf" : ""},
+        {"checkpoints", checkpoints.summary()},
+        {"frames", frame_interval > 0.0 ? frame_stem + ".xdmf" : ""},
         {"frames_written", frames.frames_written()}}},
       {"version", KICKSCOPE_VERSION}};
   if (!reason.empty()) summary["reason"] = reason;
+  if (resumed_at)
+    summary["resumed_from"] = {{"checkpoint", options.resume_from.string()}, {"step", *resumed_at}};
   write_json_file(options.out_dir / "summary.json", summary);
   return summary;
 }
@@ -252,6 +337,28 @@ std::string si(double value, const char* unit) {
 }
 
 }  // namespace
+
+std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_dir,
+                                               std::vector<std::string>& skipped) {
+  const std::vector<std::filesystem::path> files = list_checkpoints(run_dir / "checkpoints");
+  for (auto file = files.rbegin(); file != files.rend(); ++file) {
+    try {
+      if (checkpoint_dimension(*file) == 3)
+        read_checkpoint<3>(*file);
+      else
+        read_checkpoint<2>(*file);
+      return *file;
+    } catch (const IoError& error) {
+      skipped.push_back(error.what());
+    }
+  }
+  throw IoError(fmt::format("cannot resume: no usable checkpoint in {}", (run_dir / "checkpoints").string()));
+}
+
+nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint) {
+  return checkpoint_dimension(checkpoint) == 3 ? read_checkpoint<3>(checkpoint).scene
+                                               : read_checkpoint<2>(checkpoint).scene;
+}
 
 RunOutcome run_case(const Scene& scene, const RunOptions& options) {
   return {scene.dimension == 3 ? run_dimension<3>(scene, options) : run_dimension<2>(scene, options)};
@@ -303,9 +410,13 @@ std::string format_summary(const nlohmann::json& s, const std::filesystem::path&
   }
   text += fmt::format("  state hash  {}\n", s["state_hash"].get<std::string>());
   text += fmt::format(
-      "  output      {}/  summary.json, series.csv, events.jsonl{}\n", out_dir.string(),
+      "  output      {}/  summary.json, series.csv, events.jsonl{}{}\n", out_dir.string(),
       s["outputs"]["frames_written"].get<int>() > 0
-          ? fmt::format(", frames.h5 + frames.xdmf ({} frames)", s["outputs"]["frames_written"].get<int>())
+          ? fmt::format(", {} ({} frames)", s["outputs"]["frames"].get<std::string>(),
+                        s["outputs"]["frames_written"].get<int>())
+          : "",
+      s["outputs"]["checkpoints"]["written"].get<int>() > 0
+          ? fmt::format(", checkpoints/ ({} written)", s["outputs"]["checkpoints"]["written"].get<int>())
           : "");
   return text;
 }

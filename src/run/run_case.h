@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "scene/scene.h"
 
@@ -14,7 +15,8 @@ struct RunOptions {
   std::filesystem::path out_dir;
   std::string case_name;  // the case file as given, for the summary
   int threads = 1;
-  bool progress = false;  // a live progress line on stderr (for terminals)
+  bool progress = false;              // a live progress line on stderr (for terminals)
+  std::filesystem::path resume_from;  // a checkpoint of a run in out_dir to continue from (empty: start)
 };
 
 struct RunOutcome {
@@ -24,6 +26,13 @@ struct RunOutcome {
 // Runs the scene; throws IoError when an output cannot be written. A run that blows up is an outcome
 // (status "blew-up"), not an error.
 RunOutcome run_case(const Scene& scene, const RunOptions& options);
+
+// The newest checkpoint of DIR/checkpoints that reads back whole; those skipped on the way (corrupt or
+// truncated) are named in `skipped`. Throws IoError when there is none: a resume never starts over.
+std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_dir,
+                                               std::vector<std::string>& skipped);
+// The resolved scene a checkpoint was written by.
+nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint);
 
 // The one-screen human summary printed at the end of `kickscope run`.
 std::string format_summary(const nlohmann::json& summary, const std::filesystem::path& out_dir);

@@ -355,6 +355,8 @@ OutputSpec read_output(ObjectReader in) {
   OutputSpec output;
   in.optional("frame_interval", output.frame_interval, kNonNegative);
   in.optional("series_interval", output.series_interval, Integer{1});
+  in.optional("checkpoint_interval", output.checkpoint_interval, Integer{0});
+  in.optional("checkpoints_kept", output.checkpoints_kept, Integer{1});
   in.refuse_unknown_keys();
   return output;
 }

@@ -55,6 +55,8 @@ struct SolverSpec {
 struct OutputSpec {
   double frame_interval = 0.1;  // s of simulated time between HDF5 particle frames; 0 = none
   int series_interval = 1;      // steps between rows of the per-step series
+  int checkpoint_interval = 1000;  // steps between rolling HDF5 checkpoints; 0 = none
+  int checkpoints_kept = 5;        // the ring's size (checkpoints pinned by a kick are kept besides)
 };
 
 // The probes and the kick detector (probes/, README "Probes and events"): each can be switched off and

@@ -31,40 +31,52 @@ struct Particles {
 
   // Reorders every allocated array so that new[k] = old[order[k]].
   void permute(const std::vector<std::uint32_t>& order) {
-    permute_array(position, order);
-    permute_array(velocity, order);
-    permute_array(mass, order);
-    permute_array(reference_volume, order);
-    permute_array(J, order);
-    permute_array(affine, order);
-    permute_array(velocity_gradient, order);
-    permute_array(deformation_gradient, order);
-    permute_array(id, order);
-    permute_array(observed_deformation_gradient, order);
-    permute_array(observed_velocity_gradient, order);
+    visit_typed(*this, [&](const char*, auto& array, bool) { permute_array(array, order); });
   }
 
   // Calls f(name, data, bytes) for every allocated state array, in a fixed order (state hash, checkpoints).
   template <class F>
   void for_each_array(F&& f) const {
-    visit_array(f, "position", position);
-    visit_array(f, "velocity", velocity);
-    visit_array(f, "mass", mass);
-    visit_array(f, "reference_volume", reference_volume);
-    visit_array(f, "J", J);
-    visit_array(f, "affine", affine);
-    visit_array(f, "velocity_gradient", velocity_gradient);
-    visit_array(f, "deformation_gradient", deformation_gradient);
-    visit_array(f, "id", id);
+    visit_typed(*this, [&](const char* name, const auto& array, bool observed) {
+      if (!observed) visit_array(f, name, array);
+    });
   }
   // The same for the observed arrays (checkpoints keep them; the state hash does not).
   template <class F>
   void for_each_observed_array(F&& f) const {
-    visit_array(f, "observed_deformation_gradient", observed_deformation_gradient);
-    visit_array(f, "observed_velocity_gradient", observed_velocity_gradient);
+    visit_typed(*this, [&](const char* name, const auto& array, bool observed) {
+      if (observed) visit_array(f, name, array);
+    });
+  }
+
+  // Calls f(name, array) for every array, allocated or not, state then observed (a checkpoint writes them
+  // from the const particles and fills them back).
+  template <class F>
+  void for_each_typed_array(F&& f) {
+    visit_typed(*this, [&](const char* name, auto& array, bool) { f(name, array); });
+  }
+  template <class F>
+  void for_each_typed_array(F&& f) const {
+    visit_typed(*this, [&](const char* name, const auto& array, bool) { f(name, array); });
   }
 
  private:
+  // Every array with its name, in the one fixed order; `observed` marks the arrays outside the state.
+  template <class Self, class F>
+  static void visit_typed(Self& self, F&& f) {
+    f("position", self.position, false);
+    f("velocity", self.velocity, false);
+    f("mass", self.mass, false);
+    f("reference_volume", self.reference_volume, false);
+    f("J", self.J, false);
+    f("affine", self.affine, false);
+    f("velocity_gradient", self.velocity_gradient, false);
+    f("deformation_gradient", self.deformation_gradient, false);
+    f("id", self.id, false);
+    f("observed_deformation_gradient", self.observed_deformation_gradient, true);
+    f("observed_velocity_gradient", self.observed_velocity_gradient, true);
+  }
+
   template <class T>
   void permute_array(std::vector<T>& array, const std::vector<std::uint32_t>& order) {
     gather(array, order, std::get<std::vector<T>>(scratch_));

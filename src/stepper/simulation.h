@@ -82,6 +82,9 @@ class Simulation {
   // Write access for tools that set a state up (restoring a checkpoint, a test's perturbation);
   // observers only ever get the const simulation.
   Particles<Dim>& mutable_particles() { return particles_; }
+  // Puts the run back in a state it had (a checkpoint): particles, clock, the dissipated energy and the
+  // re-sort count; the measures are recomputed from them. The particles must be this scene's.
+  void restore(Particles<Dim> particles, const Clock& clock, double dissipated_energy, std::uint64_t resorts);
   const MaterialSpec& material() const { return material_; }
   MemoryUse memory_use() const;
 

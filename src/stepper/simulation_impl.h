@@ -191,6 +191,24 @@ void Simulation<Dim>::set_observer(StageObserver<Dim>* observer, const ObservedF
     particles_.observed_velocity_gradient.assign(n, Mat<Dim>::Zero());
 }
 
+template <int Dim>
+void Simulation<Dim>::restore(Particles<Dim> particles, const Clock& clock, double dissipated_energy,
+                              std::uint64_t resorts) {
+  if (particles.size() != particles_.size())
+    throw SceneError("checkpoint", std::to_string(particles_.size()) + " particles (this scene's)",
+                     std::to_string(particles.size()));
+  const bool same_arrays = particles.affine.empty() == particles_.affine.empty() &&
+                           particles.velocity_gradient.empty() == particles_.velocity_gradient.empty() &&
+                           particles.deformation_gradient.empty() == particles_.deformation_gradient.empty();
+  if (!same_arrays)
+    throw SceneError("checkpoint", "the particle arrays this scene's solver keeps", "a different set");
+  particles_ = std::move(particles);
+  clock_ = clock;
+  dissipated_energy_ = dissipated_energy;
+  resorts_ = resorts;
+  refresh_measures();
+}
+
 // Where the deformation stage of a G2P writes L (viscosity, observers) and the observed F.
 template <int Dim>
 void Simulation<Dim>::attach_deformation_outputs(G2PFields<Dim>& fields) {

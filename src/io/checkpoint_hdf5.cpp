@@ -1,0 +1,179 @@
+#include "io/checkpoint_hdf5.h"
+
+#include <H5Cpp.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <regex>
+#include <system_error>
+#include <type_traits>
+
+#include "core/errors.h"
+#include "core/state_hash.h"
+
+namespace ks {
+namespace {
+
+constexpr const char* kFormat = "kickscope-checkpoint-1";
+
+void write_string(H5::H5Object& object, const std::string& name, const std::string& value) {
+  const H5::StrType type(H5::PredType::C_S1, std::max<std::size_t>(value.size(), 1));
+  object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR)).write(type, value);
+}
+
+std::string read_string(const H5::H5Object& object, const std::string& name) {
+  const H5::Attribute attribute = object.openAttribute(name);
+  std::string value;
+  attribute.read(attribute.getStrType(), value);
+  return value;
+}
+
+template <class T>
+void write_scalar(H5::H5Object& object, const std::string& name, const H5::PredType& type, T value) {
+  object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR)).write(type, &value);
+}
+
+template <class T>
+T read_scalar(const H5::H5Object& object, const std::string& name, const H5::PredType& type) {
+  T value{};
+  object.openAttribute(name).read(type, &value);
+  return value;
+}
+
+// An array's element as HDF5 sees it: ids are 32-bit unsigned, everything else a block of doubles.
+template <class T>
+const H5::PredType& element_type() {
+  if constexpr (std::is_same_v<T, std::uint32_t>)
+    return H5::PredType::NATIVE_UINT32;
+  else
+    return H5::PredType::NATIVE_DOUBLE;
+}
+template <class T>
+constexpr hsize_t components() {
+  if constexpr (std::is_same_v<T, std::uint32_t>)
+    return 1;
+  else
+    return sizeof(T) / sizeof(double);
+}
+
+}  // namespace
+
+std::filesystem::path checkpoint_name(std::int64_t step) {
+  return fmt::format("checkpoint-{:09d}.h5", step);
+}
+
+std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& dir) {
+  static const std::regex name(R"(checkpoint-\d{9}\.h5)");
+  std::vector<std::filesystem::path> files;
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, error))
+    if (entry.is_regular_file() && std::regex_match(entry.path().filename().string(), name))
+      files.push_back(entry.path());
+  std::sort(files.begin(), files.end());  // fixed-width step numbers: by name is by step
+  return files;
+}
+
+template <int Dim>
+void write_checkpoint(const std::filesystem::path& file, const Checkpoint<Dim>& checkpoint) {
+  const std::filesystem::path temporary = file.string() + ".tmp";
+  try {
+    H5::Exception::dontPrint();
+    H5::H5File h5(temporary.string(), H5F_ACC_TRUNC);
+    write_string(h5, "format", kFormat);
+    write_string(
+        h5, "what",
+        fmt::format("kickscope checkpoint of scene '{}' at step {}, t = {:.9g} s: every particle array "
+                    "and the clock; a resumed run continues bit for bit",
+                    checkpoint.scene.value("name", ""), checkpoint.clock.step, checkpoint.clock.time));
+    write_string(h5, "kickscope_version", checkpoint.version);
+    write_scalar(h5, "dimension", H5::PredType::NATIVE_INT, Dim);
+    write_scalar(h5, "step", H5::PredType::NATIVE_INT64, checkpoint.clock.step);
+    write_scalar(h5, "time", H5::PredType::NATIVE_DOUBLE, checkpoint.clock.time);
+    write_scalar(h5, "last_dt", H5::PredType::NATIVE_DOUBLE, checkpoint.clock.last_dt);
+    write_scalar(h5, "dissipated_energy", H5::PredType::NATIVE_DOUBLE, checkpoint.dissipated_energy);
+    write_scalar(h5, "initial_energy", H5::PredType::NATIVE_DOUBLE, checkpoint.initial_energy);
+    write_scalar(h5, "resorts", H5::PredType::NATIVE_UINT64, checkpoint.resorts);
+    write_string(h5, "state_hash", checkpoint.state_hash);
+    write_string(h5, "scene", checkpoint.scene.dump());
+    H5::Group group = h5.createGroup("particles");
+    checkpoint.particles.for_each_typed_array([&](const char* name, const auto& array) {
+      using T = typename std::decay_t<decltype(array)>::value_type;
+      if (array.empty()) return;
+      const hsize_t dims[2] = {array.size(), components<T>()};
+      const H5::DataSpace space(2, dims);
+      group.createDataSet(name, element_type<T>(), space).write(array.data(), element_type<T>());
+    });
+    h5.close();
+  } catch (const H5::Exception& error) {
+    throw IoError(fmt::format("{}: cannot write checkpoint: {}", temporary.string(), error.getDetailMsg()));
+  }
+  std::error_code error;
+  std::filesystem::rename(temporary, file, error);
+  if (error)
+    throw IoError(
+        fmt::format("cannot rename {} to {}: {}", temporary.string(), file.string(), error.message()));
+}
+
+int checkpoint_dimension(const std::filesystem::path& file) {
+  try {
+    H5::Exception::dontPrint();
+    const H5::H5File h5(file.string(), H5F_ACC_RDONLY);
+    if (read_string(h5, "format") != kFormat)
+      throw IoError(fmt::format("{}: not a kickscope checkpoint", file.string()));
+    return read_scalar<int>(h5, "dimension", H5::PredType::NATIVE_INT);
+  } catch (const H5::Exception& error) {
+    throw IoError(fmt::format("{}: unreadable checkpoint ({})", file.string(), error.getDetailMsg()));
+  }
+}
+
+template <int Dim>
+Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file) {
+  if (checkpoint_dimension(file) != Dim)
+    throw IoError(fmt::format("{}: a checkpoint of another dimension than {}", file.string(), Dim));
+  Checkpoint<Dim> checkpoint;
+  try {
+    H5::Exception::dontPrint();
+    const H5::H5File h5(file.string(), H5F_ACC_RDONLY);
+    checkpoint.version = read_string(h5, "kickscope_version");
+    checkpoint.clock.step = read_scalar<std::int64_t>(h5, "step", H5::PredType::NATIVE_INT64);
+    checkpoint.clock.time = read_scalar<double>(h5, "time", H5::PredType::NATIVE_DOUBLE);
+    checkpoint.clock.last_dt = read_scalar<double>(h5, "last_dt", H5::PredType::NATIVE_DOUBLE);
+    checkpoint.dissipated_energy = read_scalar<double>(h5, "dissipated_energy", H5::PredType::NATIVE_DOUBLE);
+    checkpoint.initial_energy = read_scalar<double>(h5, "initial_energy", H5::PredType::NATIVE_DOUBLE);
+    checkpoint.resorts = read_scalar<std::uint64_t>(h5, "resorts", H5::PredType::NATIVE_UINT64);
+    checkpoint.state_hash = read_string(h5, "state_hash");
+    checkpoint.scene = nlohmann::json::parse(read_string(h5, "scene"));
+    const H5::Group group = h5.openGroup("particles");
+    checkpoint.particles.for_each_typed_array([&](const char* name, auto& array) {
+      using T = typename std::decay_t<decltype(array)>::value_type;
+      if (!group.nameExists(name)) return;
+      const H5::DataSet dataset = group.openDataSet(name);
+      hsize_t dims[2] = {0, 0};
+      const H5::DataSpace space = dataset.getSpace();
+      if (space.getSimpleExtentNdims() != 2)
+        throw IoError(fmt::format("{}: /particles/{} is not 2D", file.string(), name));
+      space.getSimpleExtentDims(dims);
+      if (dims[1] != components<T>())
+        throw IoError(fmt::format("{}: /particles/{} has {} components, expected {}", file.string(), name,
+                                  dims[1], components<T>()));
+      array.resize(dims[0]);
+      dataset.read(array.data(), element_type<T>());
+    });
+  } catch (const H5::Exception& error) {
+    throw IoError(fmt::format("{}: unreadable checkpoint ({})", file.string(), error.getDetailMsg()));
+  } catch (const nlohmann::json::exception& error) {
+    throw IoError(fmt::format("{}: the scene it holds is not JSON ({})", file.string(), error.what()));
+  }
+  const std::string recomputed = hash_hex(hash_state(checkpoint.particles, checkpoint.clock));
+  if (recomputed != checkpoint.state_hash)
+    throw IoError(fmt::format("{}: corrupt checkpoint (its particles hash to {}, it records {})",
+                              file.string(), recomputed, checkpoint.state_hash));
+  return checkpoint;
+}
+
+template void write_checkpoint<2>(const std::filesystem::path&, const Checkpoint<2>&);
+template void write_checkpoint<3>(const std::filesystem::path&, const Checkpoint<3>&);
+template Checkpoint<2> read_checkpoint<2>(const std::filesystem::path&);
+template Checkpoint<3> read_checkpoint<3>(const std::filesystem::path&);
+
+}  // namespace ks

@@ -1,0 +1,49 @@
+#pragma once
+// Checkpoints: everything the future of a run depends on, in one self-describing HDF5 file, written
+// atomically (a temporary file, then a rename), so that killing the process at any moment never leaves a
+// half-written newest checkpoint.
+//   /particles/<array>   every allocated particle array (state and observed), count x components
+//   root attributes      format, kickscope_version, dimension, step, time, last_dt, dissipated_energy,
+//                        initial_energy, resorts, state_hash (16 hex digits), scene (the resolved scene,
+//                        JSON), what (a sentence for a person reading `h5dump -A`)
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "state/clock.h"
+#include "state/particles.h"
+
+namespace ks {
+
+template <int Dim>
+struct Checkpoint {
+  Particles<Dim> particles;
+  Clock clock;
+  double dissipated_energy = 0.0;
+  double initial_energy = 0.0;  // E(0) of the run, for its energy budget
+  std::uint64_t resorts = 0;
+  std::string state_hash;  // hash_hex of the state when written
+  nlohmann::json scene;    // the resolved scene
+  std::string version;
+};
+
+// Writes `checkpoint` to `file` (through file + ".tmp"). Throws IoError.
+template <int Dim>
+void write_checkpoint(const std::filesystem::path& file, const Checkpoint<Dim>& checkpoint);
+
+// Reads a checkpoint; throws IoError naming the file when it is unreadable, truncated, of another format
+// or dimension, or when its particles do not hash to the state hash it records.
+template <int Dim>
+Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file);
+
+// The dimension a checkpoint file holds (IoError when it is not a readable checkpoint).
+int checkpoint_dimension(const std::filesystem::path& file);
+
+// Checkpoint files of a folder, oldest first (by the step in their name, checkpoint-NNNNNNNNN.h5).
+std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& dir);
+std::filesystem::path checkpoint_name(std::int64_t step);
+
+}  // namespace ks

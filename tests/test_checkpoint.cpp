@@ -1,0 +1,189 @@
+// Checkpoints (io/checkpoint_hdf5.h): a run restored from one continues bit for bit; a damaged one is
+// refused with a message naming it; the run loop keeps a ring of them.
+#include <catch2/catch.hpp>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/errors.h"
+#include "core/state_hash.h"
+#include "io/checkpoint_hdf5.h"
+#include "run/run_case.h"
+#include "scene/scene.h"
+#include "stepper/simulation.h"
+#include "support.h"
+
+namespace {
+
+using ks_test::case_path;
+namespace fs = std::filesystem;
+
+struct TemporaryFolder {
+  fs::path path;
+  explicit TemporaryFolder(const std::string& name) : path(fs::temp_directory_path() / name) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TemporaryFolder() { fs::remove_all(path); }
+};
+
+ks::Checkpoint<2> checkpoint_of(const ks::Simulation<2>& sim) {
+  return {sim.particles(),         sim.clock(),
+          sim.dissipated_energy(), 1.0,
+          sim.resorts(),           ks::hash_hex(sim.state_hash()),
+          sim.scene().resolved,    KICKSCOPE_VERSION};
+}
+
+}  // namespace
+
+TEST_CASE("a simulation restored from a checkpoint continues with the straight run's hashes",
+          "[checkpoint]") {
+  ks_test::SingleThread one;
+  TemporaryFolder folder("kickscope-checkpoint-restore");
+  // Viscous APIC tracking J; inviscid FLIP with USF tracking F (sort interval 7: the checkpoint falls
+  // between re-sorts).
+  for (const auto& overrides : std::vector<std::vector<std::string>>{
+           {},
+           {"materials.water.viscosity=0", "solver.transfer=flip", "solver.scheme=usf",
+            "solver.deformation=F", "solver.sort_interval=7"}}) {
+    const ks::Scene scene = ks::load_scene(case_path("dam_break"), overrides);
+    ks::Simulation<2> straight(scene);
+    for (int s = 0; s < 150; ++s) straight.step();
+    const fs::path file = folder.path / ks::checkpoint_name(straight.clock().step);
+    ks::write_checkpoint(file, checkpoint_of(straight));
+    CHECK_FALSE(fs::exists(file.string() + ".tmp"));
+
+    ks::Checkpoint<2> read = ks::read_checkpoint<2>(file);
+    CHECK(read.clock.step == 150);
+    CHECK(read.scene == scene.resolved);
+    ks::Simulation<2> resumed(ks::parse_scene(read.scene, {}, "resumed"));
+    resumed.restore(std::move(read.particles), read.clock, read.dissipated_energy, read.resorts);
+    REQUIRE(resumed.state_hash() == straight.state_hash());
+    CHECK(resumed.dissipated_energy() == straight.dissipated_energy());
+    for (int s = 0; s < 200; ++s) {
+      straight.step();
+      resumed.step();
+      INFO("step " << straight.clock().step);
+      REQUIRE(resumed.state_hash() == straight.state_hash());
+    }
+    CHECK(resumed.measures().total_energy() == straight.measures().total_energy());
+  }
+}
+
+TEST_CASE("a damaged checkpoint is refused, naming the file", "[checkpoint]") {
+  TemporaryFolder folder("kickscope-checkpoint-damaged");
+  ks_test::SingleThread one;
+  ks::Simulation<2> sim(ks::load_scene(case_path("column_oscillation")));
+  for (int s = 0; s < 20; ++s) sim.step();
+  const fs::path good = folder.path / "good.h5";
+  ks::write_checkpoint(good, checkpoint_of(sim));
+  const auto size = fs::file_size(good);
+
+  const fs::path truncated = folder.path / "truncated.h5";
+  fs::copy_file(good, truncated);
+  fs::resize_file(truncated, size / 2);
+  CHECK_THROWS_WITH(ks::read_checkpoint<2>(truncated), Catch::Contains("truncated.h5"));
+
+  // One byte of the particle data changed: HDF5 reads it, the state hash does not match.
+  std::vector<char> bytes(size);
+  std::ifstream(good, std::ios::binary).read(bytes.data(), static_cast<std::streamsize>(size));
+  const fs::path flipped = folder.path / "flipped.h5";
+  bool changed = false;
+  for (int attempt = 0; attempt < 64 && !changed; ++attempt) {
+    std::vector<char> copy = bytes;
+    copy[size / 2 + attempt * 97] ^= 0x10;
+    std::ofstream(flipped, std::ios::binary | std::ios::trunc)
+        .write(copy.data(), static_cast<std::streamsize>(size));
+    try {
+      ks::read_checkpoint<2>(flipped);
+    } catch (const ks::IoError& error) {
+      changed = true;
+      CHECK_THAT(error.what(), Catch::Contains("flipped.h5"));
+    }
+  }
+  CHECK(changed);
+  CHECK_THROWS_WITH(ks::read_checkpoint<3>(good), Catch::Contains("dimension"));
+  CHECK_THROWS_AS(ks::read_checkpoint<2>(folder.path / "missing.h5"), ks::IoError);
+}
+
+TEST_CASE("a run keeps a ring of checkpoints, the newest ones", "[checkpoint]") {
+  TemporaryFolder folder("kickscope-checkpoint-ring");
+  const ks::Scene scene = ks::load_scene(case_path("column_oscillation"),
+                                         {"output.checkpoint_interval=40", "output.checkpoints_kept=3",
+                                          "output.frame_interval=0", "end_time=0.02"});
+  const nlohmann::json summary = ks::run_case(scene, {folder.path, "column", 1, false, {}}).summary;
+  const long steps = summary["steps"];
+  const auto files = ks::list_checkpoints(folder.path / "checkpoints");
+  REQUIRE(files.size() == 3);
+  CHECK(summary["outputs"]["checkpoints"]["written"] == steps / 40);
+  const long newest = steps / 40 * 40;
+  CHECK(files.back().filename() == ks::checkpoint_name(newest));
+  CHECK(files.front().filename() == ks::checkpoint_name(newest - 80));
+  CHECK(ks::read_checkpoint<2>(files.back()).clock.step == newest);
+}
+
+namespace {
+
+// step -> state hash, from a run's series.csv.
+std::vector<std::pair<long, std::string>> hash_column(const fs::path& series) {
+  std::ifstream in(series);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::pair<long, std::string>> rows;
+  while (std::getline(in, line))
+    rows.emplace_back(std::stol(line.substr(0, line.find(','))), line.substr(line.rfind(',') + 1));
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("a run stopped and resumed has the straight run's state hash at every step", "[checkpoint]") {
+  TemporaryFolder folder("kickscope-checkpoint-resume");
+  for (const auto& variant : std::vector<std::vector<std::string>>{
+           {}, {"solver.transfer=flip", "solver.kernel=bspline3", "solver.scheme=musl"}}) {
+    std::vector<std::string> overrides = variant;
+    for (const char* o : {"output.checkpoint_interval=300", "output.frame_interval=0", "end_time=0.1"})
+      overrides.emplace_back(o);
+    const ks::Scene scene = ks::load_scene(case_path("column_oscillation"), overrides);
+    const fs::path straight = folder.path / "straight", stopped = folder.path / "stopped";
+    fs::remove_all(straight), fs::remove_all(stopped);
+    ks::run_case(scene, {straight, "column", 1, false, {}});
+    std::vector<std::string> shorter = overrides;
+    shorter.emplace_back("end_time=0.07");
+    ks::run_case(ks::load_scene(case_path("column_oscillation"), shorter), {stopped, "column", 1, false, {}});
+
+    std::vector<std::string> skipped;
+    const fs::path checkpoint = ks::newest_usable_checkpoint(stopped, skipped);
+    CHECK(skipped.empty());
+    const ks::Scene resumed_scene =
+        ks::parse_scene(ks::checkpoint_scene(checkpoint), {"end_time=0.1"}, "resumed");
+    const nlohmann::json summary =
+        ks::run_case(resumed_scene, {stopped, "column", 2, false, checkpoint}).summary;
+    CHECK(summary["resumed_from"]["step"].get<long>() > 0);
+    const auto expected = hash_column(straight / "series.csv"), got = hash_column(stopped / "series.csv");
+    REQUIRE(got.size() == expected.size());
+    for (std::size_t k = 0; k < expected.size(); ++k) {
+      INFO("step " << expected[k].first);
+      REQUIRE(got[k] == expected[k]);
+    }
+  }
+}
+
+TEST_CASE("resuming skips a corrupt newest checkpoint and never starts over", "[checkpoint]") {
+  TemporaryFolder folder("kickscope-checkpoint-fallback");
+  const ks::Scene scene =
+      ks::load_scene(case_path("column_oscillation"),
+                     {"output.checkpoint_interval=100", "output.frame_interval=0", "end_time=0.03"});
+  ks::run_case(scene, {folder.path, "column", 1, false, {}});
+  auto files = ks::list_checkpoints(folder.path / "checkpoints");
+  REQUIRE(files.size() >= 2);
+  fs::resize_file(files.back(), fs::file_size(files.back()) / 3);  // as if killed while copying it
+  std::vector<std::string> skipped;
+  CHECK(ks::newest_usable_checkpoint(folder.path, skipped) == files[files.size() - 2]);
+  REQUIRE(skipped.size() == 1);
+  CHECK_THAT(skipped.front(), Catch::Contains(files.back().filename().string()));
+  for (const fs::path& file : files) fs::remove(file);
+  CHECK_THROWS_WITH(ks::newest_usable_checkpoint(folder.path, skipped), Catch::Contains("cannot resume"));
+}
