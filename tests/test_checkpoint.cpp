@@ -1,5 +1,9 @@
 // Checkpoints (io/checkpoint_hdf5.h): a run restored from one continues bit for bit; a damaged one is
 // refused with a message naming it; the run loop keeps a ring of them.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 #include <cstdint>
 #include <filesystem>
@@ -186,4 +190,38 @@ TEST_CASE("resuming skips a corrupt newest checkpoint and never starts over", "[
   CHECK_THAT(skipped.front(), Catch::Contains(files.back().filename().string()));
   for (const fs::path& file : files) fs::remove(file);
   CHECK_THROWS_WITH(ks::newest_usable_checkpoint(folder.path, skipped), Catch::Contains("cannot resume"));
+}
+
+TEST_CASE("killing the process while it writes checkpoints leaves the ring usable", "[checkpoint]") {
+  TemporaryFolder folder("kickscope-checkpoint-kill");
+  ks_test::SingleThread one;
+  const ks::Scene scene = ks::load_scene(case_path("dam_break"));
+  ks::Simulation<2> sim(scene);
+  sim.step();
+  const ks::Checkpoint<2> checkpoint = checkpoint_of(sim);
+  // Children write checkpoints back to back, each killed (SIGKILL) after a different delay: somewhere in
+  // the middle of an HDF5 write, a rename, or between the two.
+  for (int child = 0; child < 8; ++child) {
+    const pid_t pid = fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      for (std::int64_t k = 0;; ++k)
+        ks::write_checkpoint(folder.path / ks::checkpoint_name(100 * child + k % 3), checkpoint);
+    }
+    usleep(20000 + 7919 * child);
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    REQUIRE(WIFSIGNALED(status));
+  }
+  const auto files = ks::list_checkpoints(folder.path);
+  REQUIRE_FALSE(files.empty());
+  for (const fs::path& file : files) {
+    INFO(file);
+    CHECK(ks::read_checkpoint<2>(file).state_hash == checkpoint.state_hash);  // every named one is whole
+  }
+  std::vector<std::string> skipped;
+  fs::create_directories(folder.path / "run" / "checkpoints");
+  fs::copy_file(files.back(), folder.path / "run" / "checkpoints" / files.back().filename());
+  CHECK(ks::newest_usable_checkpoint(folder.path / "run", skipped).filename() == files.back().filename());
 }
