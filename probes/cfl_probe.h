@@ -30,6 +30,9 @@ class CflProbe final : public Probe<Dim> {
     }
   }
 
+  nlohmann::json save() const override { return alarm_.save(); }
+  void load(const nlohmann::json& memory) override { alarm_.load(memory); }
+
  private:
   ProbesSpec::Cfl spec_;
   Alarm alarm_;

@@ -53,6 +53,15 @@ class EnergyProbe final : public Probe<Dim> {
     }
   }
 
+  nlohmann::json save() const override {
+    return {initial_, scale_, residual_, rise_, window_, alarm_.save()};
+  }
+  void load(const nlohmann::json& memory) override {
+    initial_ = memory[0], scale_ = memory[1], residual_ = memory[2], rise_ = memory[3];
+    window_ = memory[4].get<std::deque<std::pair<std::int64_t, double>>>();
+    alarm_.load(memory[5]);
+  }
+
  private:
   // Keeps the window's minimum at the front: a deque of increasing values (amortised O(1) per step).
   void record(std::int64_t step, double value) {

@@ -43,6 +43,11 @@ class FConditionProbe final : public Probe<Dim> {
     }
   }
 
+  nlohmann::json save() const override { return {max_, p99_, alarm_.save()}; }
+  void load(const nlohmann::json& memory) override {
+    max_ = memory[0], p99_ = memory[1], alarm_.load(memory[2]);
+  }
+
  private:
   ProbesSpec::FCondition spec_;
   const ParticleScan<Dim>& scan_;

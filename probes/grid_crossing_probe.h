@@ -83,6 +83,16 @@ class GridCrossingProbe final : public Probe<Dim> {
     }
   }
 
+  nlohmann::json save() const override {
+    return {busiest_changes_, single_cells_, near_line_, census_taken_, region_particles_, alarm_.save()};
+  }
+  void load(const nlohmann::json& memory) override {
+    busiest_changes_ = memory[0], single_cells_ = memory[1], near_line_ = memory[2],
+    census_taken_ = memory[3];
+    region_particles_ = memory[4].get<std::vector<int>>();
+    alarm_.load(memory[5]);
+  }
+
  private:
   // Where the particles are now (the scan's cells after this step's update).
   void take_census(const Simulation<Dim>& sim) {

@@ -36,6 +36,9 @@ class IntegrityProbe final : public Probe<Dim> {
     log.emit(std::move(e));
   }
 
+  nlohmann::json save() const override { return reported_; }
+  void load(const nlohmann::json& memory) override { reported_ = memory.get<bool>(); }
+
  private:
   const ParticleScan<Dim>& scan_;
   bool reported_ = false;

@@ -30,6 +30,11 @@ class JacobianProbe final : public Probe<Dim> {
       emit(stage, sim, log, "nonpositive", "fatal", t.J_nonpositive);
   }
 
+  nlohmann::json save() const override { return {bounds_alarm_.save(), inversion_alarm_.save()}; }
+  void load(const nlohmann::json& memory) override {
+    bounds_alarm_.load(memory[0]), inversion_alarm_.load(memory[1]);
+  }
+
  private:
   void emit(Stage stage, const Simulation<Dim>& sim, EventLog& log, const char* signal, const char* level,
             int count) {

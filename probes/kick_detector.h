@@ -80,6 +80,22 @@ class KickDetector {
     }
   }
 
+  nlohmann::json save() const {
+    nlohmann::json reported = nlohmann::json::array();
+    for (const Reported& r : reported_)
+      reported.push_back({r.step, index_json<Dim>(r.lo), index_json<Dim>(r.hi)});
+    return {kicks_, reported};
+  }
+  void load(const nlohmann::json& memory) {
+    kicks_ = memory[0];
+    reported_.clear();
+    for (const nlohmann::json& r : memory[1]) {
+      Reported entry{r[0].get<std::int64_t>(), IVec<Dim>::Zero(), IVec<Dim>::Zero()};
+      for (int d = 0; d < Dim; ++d) entry.lo[d] = r[1][d], entry.hi[d] = r[2][d];
+      reported_.push_back(entry);
+    }
+  }
+
   bool kicked() const { return kicks_ > 0; }
   int kicks() const { return kicks_; }
 

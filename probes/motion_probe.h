@@ -56,6 +56,14 @@ class MotionProbe final : public Probe<Dim> {
     }
   }
 
+  nlohmann::json save() const override {
+    return {speed_ratio_, max_acceleration_g_, speed_alarm_.save(), acceleration_alarm_.save()};
+  }
+  void load(const nlohmann::json& memory) override {
+    speed_ratio_ = memory[0], max_acceleration_g_ = memory[1], speed_alarm_.load(memory[2]),
+    acceleration_alarm_.load(memory[3]);
+  }
+
  private:
   ProbesSpec::Motion spec_;
   SceneScales scales_;

@@ -16,11 +16,13 @@
 #include <cstdint>
 #include <limits>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include "core/fast_floor.h"
 #include "core/gather.h"
 #include "probes/condition_number.h"
+#include "probes/probe.h"
 #include "scene/scene.h"
 #include "stepper/simulation.h"
 
@@ -150,8 +152,7 @@ class ParticleScan {
       ScanExtreme hardest, stiffest;
       for (int p = c * chunk; p < std::min(n, (c + 1) * chunk); ++p) {
         const Vec<Dim> v = velocity[p];
-        const double dv2 = (v - last_velocity[p]).squaredNorm(),
-                     speed2 = v.squaredNorm();
+        const double dv2 = (v - last_velocity[p]).squaredNorm(), speed2 = v.squaredNorm();
         last_velocity[p] = v;
         change2[p] = static_cast<float>(dv2);
         const float before = recent[p];
@@ -207,6 +208,41 @@ class ParticleScan {
     if (m.state_unusable || m.min_J <= limits_.J_min || m.max_J >= limits_.J_max) count_bad_particles(sim);
   }
 
+  // The history, for a checkpoint taken at end_of_step (the arrays are then in the particles' order).
+  void save(ObserverMemory& memory) const {
+    auto put = [&](const char* name, const auto& array) {
+      std::vector<double>& out = memory.arrays[std::string("scan.") + name];
+      out.clear();
+      for (const auto& value : array) {
+        if constexpr (std::is_arithmetic_v<std::decay_t<decltype(value)>>)
+          out.push_back(static_cast<double>(value));
+        else
+          for (int d = 0; d < Dim; ++d) out.push_back(value[d]);
+      }
+    };
+    for_each_history_array(put);
+  }
+  // Restores the history into a scan built for `sim` (already restored to the checkpoint).
+  void load(const ObserverMemory& memory, const Simulation<Dim>& sim) {
+    auto get = [&](const char* name, auto& array) {
+      using T = typename std::decay_t<decltype(array)>::value_type;
+      const auto found = memory.arrays.find(std::string("scan.") + name);
+      if (found == memory.arrays.end()) return;  // an array this scan does not keep
+      const std::vector<double>& in = found->second;
+      if constexpr (std::is_arithmetic_v<T>) {
+        array.resize(in.size());
+        for (std::size_t k = 0; k < in.size(); ++k) array[k] = static_cast<T>(in[k]);
+      } else {
+        array.resize(in.size() / Dim);
+        for (std::size_t k = 0; k < array.size(); ++k)
+          for (int d = 0; d < Dim; ++d) array[k][d] = static_cast<typename T::Scalar>(in[k * Dim + d]);
+      }
+    };
+    for_each_history_array(get);
+    ids_ = sim.particles().id;
+    resorts_ = sim.resorts();
+  }
+
   // |v^{n+1} - v^n| / dt of this step, m/s^2.
   double acceleration(std::size_t p) const {
     return std::sqrt(velocity_change2_[p]) * inv_dt_;
@@ -247,8 +283,8 @@ class ParticleScan {
 
   // In the particles' array order (index p of sim.particles()).
   std::vector<Vec<Dim>> previous_velocity;  // m/s, after the last update
-  std::vector<float> recent_speed2;  // mean |v|^2 over the quiet window (exponential), m^2/s^2
-  std::vector<float> peak_grad_v;    // max of |L|_F on history steps, 1/s
+  std::vector<float> recent_speed2;         // mean |v|^2 over the quiet window (exponential), m^2/s^2
+  std::vector<float> peak_grad_v;           // max of |L|_F on history steps, 1/s
   std::vector<std::int64_t> peak_grad_v_step;
   std::vector<float> settled_peak_grad_v;  // the peak over samples at least one quiet window old, 1/s
   std::vector<float> peak_condition;       // max of cond(F) on history steps, when tracked
@@ -260,6 +296,28 @@ class ParticleScan {
   std::vector<Move> moves;            // in array order
 
  private:
+  template <class F>
+  void for_each_history_array(F&& f) {
+    visit_history(*this, f);
+  }
+  template <class F>
+  void for_each_history_array(F&& f) const {
+    visit_history(*this, f);
+  }
+  template <class Self, class F>
+  static void visit_history(Self& self, F& f) {
+    f("previous_velocity", self.previous_velocity);
+    f("recent_speed2", self.recent_speed2);
+    f("peak_grad_v", self.peak_grad_v);
+    f("peak_grad_v_step", self.peak_grad_v_step);
+    f("settled_peak_grad_v", self.settled_peak_grad_v);
+    f("window_peak", self.window_peak_);
+    f("previous_window_peak", self.previous_window_peak_);
+    f("peak_condition", self.peak_condition);
+    f("condition", self.condition);
+    f("previous_cell", self.previous_cell);
+  }
+
   // Every quiet window: the peaks of the window before last become "earlier" (so a peak counts only
   // once it is one to two windows old, and a kick's own deformation never makes itself a hallmark).
   void settle_window() {
@@ -287,6 +345,7 @@ class ParticleScan {
 
   // The engine re-sorted its particles: new[k] = old[where ids_ had new_ids[k]].
   void follow_resort(const std::vector<std::uint32_t>& new_ids, std::uint64_t resorts) {
+    // The same list as visit_history: every array that carries over from step to step.
     old_index_.resize(ids_.size());
     for (std::size_t k = 0; k < ids_.size(); ++k) old_index_[ids_[k]] = static_cast<std::uint32_t>(k);
     source_.resize(new_ids.size());
@@ -308,9 +367,7 @@ class ParticleScan {
   void reorder(std::vector<T>& array) {
     gather(array, source_, std::get<std::vector<T>>(scratch_));
   }
-  std::tuple<std::vector<Vec<Dim>>, std::vector<float>, std::vector<std::int64_t>,
-             std::vector<int>>
-      scratch_;
+  std::tuple<std::vector<Vec<Dim>>, std::vector<float>, std::vector<std::int64_t>, std::vector<int>> scratch_;
 
   ScanLimits limits_;
   std::vector<std::uint32_t> ids_, old_index_, source_;

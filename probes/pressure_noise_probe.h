@@ -59,6 +59,14 @@ class PressureNoiseProbe final : public Probe<Dim> {
     }
   }
 
+  nlohmann::json save() const override { return {checkerboard_, hydrostatic_error_, alarm_.save()}; }
+  void load(const nlohmann::json& memory) override {
+    checkerboard_ = memory[0].is_null() ? std::numeric_limits<double>::quiet_NaN() : memory[0].get<double>();
+    hydrostatic_error_ =
+        memory[1].is_null() ? std::numeric_limits<double>::quiet_NaN() : memory[1].get<double>();
+    alarm_.load(memory[2]);
+  }
+
  private:
   void smooth(const Simulation<Dim>& sim) {
     const Grid<Dim>& grid = sim.grid();

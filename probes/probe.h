@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -29,6 +30,7 @@ struct Event {
   std::string message;                                // one line for a person
 
   nlohmann::json to_json() const;
+  static Event from_json(const nlohmann::json& json);
 };
 
 // An event of the step in progress at `stage` (the clock advances only at end_of_step).
@@ -47,6 +49,8 @@ Event event_at(Stage stage, const Simulation<Dim>& sim, const char* probe, const
 class EventLog {
  public:
   void emit(Event event) { events_.push_back(std::move(event)); }
+  // A resumed run's log starts with the events the run had written up to its checkpoint.
+  void restore(std::vector<Event> events) { events_ = std::move(events); }
   const std::vector<Event>& events() const { return events_; }
   std::size_t size() const { return events_.size(); }
 
@@ -65,6 +69,10 @@ class Probe {
   // Series columns (the probe's name is prefixed by the caller) and their values, in the same order.
   virtual std::vector<std::string> columns() const = 0;
   virtual void append_values(std::vector<double>& row) const = 0;
+  // What the probe remembers from step to step, for checkpoints (a resumed run's probes go on as if
+  // never stopped).
+  virtual nlohmann::json save() const = 0;
+  virtual void load(const nlohmann::json& memory) = 0;
 };
 
 // A threshold that reports its first crossing, then stays quiet until the value has come back below
@@ -84,6 +92,11 @@ class Alarm {
     last_step_ = step;
     last_value_ = value;
     return true;
+  }
+
+  nlohmann::json save() const { return {armed_, last_step_, last_value_}; }
+  void load(const nlohmann::json& memory) {
+    armed_ = memory[0], last_step_ = memory[1], last_value_ = memory[2];
   }
 
  private:

@@ -79,6 +79,26 @@ class ProbeSet final : public StageObserver<Dim> {
     for (const auto& probe : probes_) probe->append_values(row);
   }
 
+  // Everything the probes remember, for a checkpoint at end_of_step; the events are not in it (the run's
+  // events.jsonl has them).
+  ObserverMemory save() const {
+    ObserverMemory memory;
+    scan_->save(memory);
+    for (const auto& probe : probes_) memory.values[probe->name()] = probe->save();
+    if (detector_) memory.values["kick_detector"] = detector_->save();
+    return memory;
+  }
+  // Puts the probes back as they were at a checkpoint of `sim` (already restored), with the events
+  // the run had emitted up to it.
+  void load(const ObserverMemory& memory, const Simulation<Dim>& sim, std::vector<Event> events) {
+    scan_->load(memory, sim);
+    for (const auto& probe : probes_)
+      if (memory.values.contains(probe->name())) probe->load(memory.values[probe->name()]);
+    if (detector_ && memory.values.contains("kick_detector")) detector_->load(memory.values["kick_detector"]);
+    log_.restore(std::move(events));
+    step_first_event_ = log_.size();
+  }
+
   const EventLog& log() const { return log_; }
   bool kicked() const { return detector_ && detector_->kicked(); }
   std::size_t kicks() const { return detector_ ? static_cast<std::size_t>(detector_->kicks()) : 0; }

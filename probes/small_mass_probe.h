@@ -81,6 +81,15 @@ class SmallMassProbe final : public Probe<Dim> {
     }
   }
 
+  nlohmann::json save() const override {
+    return {count_, min_fraction_, max_acceleration_, alarm_.save()};
+  }
+  void load(const nlohmann::json& memory) override {
+    count_ = memory[0],
+    min_fraction_ = memory[1].is_null() ? std::numeric_limits<double>::quiet_NaN() : memory[1].get<double>(),
+    max_acceleration_ = memory[2], alarm_.load(memory[3]);
+  }
+
  private:
   struct Row {
     int count = 0;

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -34,10 +35,15 @@ struct TemporaryFolder {
 };
 
 ks::Checkpoint<2> checkpoint_of(const ks::Simulation<2>& sim) {
-  return {sim.particles(),         sim.clock(),
-          sim.dissipated_energy(), 1.0,
-          sim.resorts(),           ks::hash_hex(sim.state_hash()),
-          sim.scene().resolved,    KICKSCOPE_VERSION};
+  return {sim.particles(),
+          sim.clock(),
+          sim.dissipated_energy(),
+          1.0,
+          sim.resorts(),
+          ks::hash_hex(sim.state_hash()),
+          sim.scene().resolved,
+          KICKSCOPE_VERSION,
+          {}};
 }
 
 }  // namespace
@@ -173,6 +179,35 @@ TEST_CASE("a run stopped and resumed has the straight run's state hash at every 
       REQUIRE(got[k] == expected[k]);
     }
   }
+}
+
+TEST_CASE("a resumed run's probes go on as if never stopped: the same series and events", "[checkpoint]") {
+  TemporaryFolder folder("kickscope-checkpoint-probes");
+  // dt four times the stable one: a kick at step 1777 (t = 1.10 s), after the checkpoint at 1500.
+  const std::vector<std::string> overrides = {"solver.dt=0.00062", "output.checkpoint_interval=500",
+                                              "output.frame_interval=0", "end_time=2"};
+  const fs::path straight = folder.path / "straight", stopped = folder.path / "stopped";
+  ks::run_case(ks::load_scene(case_path("dam_break"), overrides), {straight, "dam", 2, false, {}});
+  std::vector<std::string> shorter = overrides;
+  shorter.emplace_back("end_time=1.0");
+  ks::run_case(ks::load_scene(case_path("dam_break"), shorter), {stopped, "dam", 1, false, {}});
+  std::vector<std::string> skipped;
+  const fs::path checkpoint = ks::newest_usable_checkpoint(stopped, skipped);
+  REQUIRE(checkpoint.filename() == ks::checkpoint_name(1500));
+  const nlohmann::json summary =
+      ks::run_case(ks::parse_scene(ks::checkpoint_scene(checkpoint), {"end_time=2"}, "resumed"),
+                   {stopped, "dam", 1, false, checkpoint})
+          .summary;
+  auto text = [](const fs::path& file) {
+    std::ifstream in(file);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  CHECK(text(stopped / "series.csv") == text(straight / "series.csv"));  // every probe value, every step
+  CHECK(text(stopped / "events.jsonl") == text(straight / "events.jsonl"));
+  const nlohmann::json expected = nlohmann::json::parse(text(straight / "summary.json"));
+  CHECK(summary["first_kick"] == expected["first_kick"]);
+  CHECK(summary["events"] == expected["events"]);
+  CHECK(summary["state_hash"] == expected["state_hash"]);
 }
 
 TEST_CASE("resuming skips a corrupt newest checkpoint and never starts over", "[checkpoint]") {

@@ -103,6 +103,17 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint<Dim>& 
       const H5::DataSpace space(2, dims);
       group.createDataSet(name, element_type<T>(), space).write(array.data(), element_type<T>());
     });
+    H5::Group observers = h5.createGroup("observers");
+    for (const auto& [name, values] : checkpoint.observers.arrays) {
+      const hsize_t count = values.size();
+      if (count == 0) continue;
+      observers.createDataSet(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(1, &count))
+          .write(values.data(), H5::PredType::NATIVE_DOUBLE);
+    }
+    const std::string text = checkpoint.observers.values.dump();
+    const hsize_t length = text.size();
+    observers.createDataSet("values", H5::PredType::NATIVE_CHAR, H5::DataSpace(1, &length))
+        .write(text.data(), H5::PredType::NATIVE_CHAR);
     h5.close();
   } catch (const H5::Exception& error) {
     throw IoError(fmt::format("{}: cannot write checkpoint: {}", temporary.string(), error.getDetailMsg()));
@@ -159,6 +170,21 @@ Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file) {
       array.resize(dims[0]);
       dataset.read(array.data(), element_type<T>());
     });
+    const H5::Group observers = h5.openGroup("observers");
+    for (hsize_t k = 0; k < observers.getNumObjs(); ++k) {
+      const std::string name = observers.getObjnameByIdx(k);
+      const H5::DataSet dataset = observers.openDataSet(name);
+      const hssize_t count = dataset.getSpace().getSimpleExtentNpoints();
+      if (name == "values") {
+        std::string text(static_cast<std::size_t>(count), '\0');
+        dataset.read(text.data(), H5::PredType::NATIVE_CHAR);
+        checkpoint.observers.values = nlohmann::json::parse(text);
+      } else {
+        std::vector<double>& values = checkpoint.observers.arrays[name];
+        values.resize(static_cast<std::size_t>(count));
+        dataset.read(values.data(), H5::PredType::NATIVE_DOUBLE);
+      }
+    }
   } catch (const H5::Exception& error) {
     throw IoError(fmt::format("{}: unreadable checkpoint ({})", file.string(), error.getDetailMsg()));
   } catch (const nlohmann::json::exception& error) {

@@ -3,6 +3,7 @@
 // atomically (a temporary file, then a rename), so that killing the process at any moment never leaves a
 // half-written newest checkpoint.
 //   /particles/<array>   every allocated particle array (state and observed), count x components
+//   /observers/<array>   the probes' per-particle memory; /observers/values their other memory (JSON text)
 //   root attributes      format, kickscope_version, dimension, step, time, last_dt, dissipated_energy,
 //                        initial_energy, resorts, state_hash (16 hex digits), scene (the resolved scene,
 //                        JSON), what (a sentence for a person reading `h5dump -A`)
@@ -15,6 +16,7 @@
 
 #include "state/clock.h"
 #include "state/particles.h"
+#include "stepper/stage_observer.h"
 
 namespace ks {
 
@@ -28,6 +30,7 @@ struct Checkpoint {
   std::string state_hash;  // hash_hex of the state when written
   nlohmann::json scene;    // the resolved scene
   std::string version;
+  ObserverMemory observers;  // the probes' memory (empty when the run had none)
 };
 
 // Writes `checkpoint` to `file` (through file + ".tmp"). Throws IoError.

@@ -57,18 +57,24 @@ void series_row(const Simulation<Dim>& sim, const ProbeSet<Dim>* probes, std::ve
 // events.jsonl, one event a line, written as the events come (flushed: a run killed mid-way keeps them).
 class EventFile {
  public:
-  // Starts the file, or, resuming after `last_step`, keeps the events up to that step.
+  // Starts the file, or, resuming after `last_step`, keeps the events up to that step (kept()).
   EventFile(const std::filesystem::path& file, std::optional<std::int64_t> last_step) : path_(file) {
-    std::string kept;
+    std::string text;
     if (last_step) {
       std::ifstream in(file);
-      for (std::string line; std::getline(in, line);)
-        if (nlohmann::json::parse(line)["step"].get<std::int64_t>() <= *last_step) kept += line + '\n';
+      for (std::string line; std::getline(in, line);) {
+        Event event = Event::from_json(nlohmann::json::parse(line));
+        if (event.step > *last_step) continue;
+        kept_.push_back(std::move(event));
+        text += line + '\n';
+      }
     }
+    written_ = kept_.size();
     out_.open(file, std::ios::trunc);
-    out_ << kept;
+    out_ << text;
     if (!out_) throw IoError("cannot write " + file.string());
   }
+  std::vector<Event> kept() const { return kept_; }
   // Writes the log's events not written yet; prints a line for each kick to stderr.
   void write_new(const EventLog& log, bool progress_shown) {
     for (; written_ < log.size(); ++written_) {
@@ -85,6 +91,7 @@ class EventFile {
  private:
   std::filesystem::path path_;
   std::ofstream out_;
+  std::vector<Event> kept_;
   std::size_t written_ = 0;
 };
 
@@ -103,11 +110,12 @@ class CheckpointRing {
     ring_ = list_checkpoints(dir_);
   }
 
-  void after_step(const Simulation<Dim>& sim, const nlohmann::json& scene) {
+  void after_step(const Simulation<Dim>& sim, const nlohmann::json& scene, const ProbeSet<Dim>* probes) {
     if (interval_ == 0 || sim.clock().step % interval_ != 0) return;
-    const Checkpoint<Dim> checkpoint{sim.particles(), sim.clock(),      sim.dissipated_energy(),
-                                     initial_energy_, sim.resorts(),    hash_hex(sim.state_hash()),
-                                     scene,           KICKSCOPE_VERSION};
+    const Checkpoint<Dim> checkpoint{
+        sim.particles(), sim.clock(),       sim.dissipated_energy(),
+        initial_energy_, sim.resorts(),     hash_hex(sim.state_hash()),
+        scene,           KICKSCOPE_VERSION, probes ? probes->save() : ObserverMemory{}};
     const std::filesystem::path file = dir_ / checkpoint_name(sim.clock().step);
     write_checkpoint(file, checkpoint);
     if (std::find(ring_.begin(), ring_.end(), file) == ring_.end()) ring_.push_back(file);
@@ -201,12 +209,12 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   Simulation<Dim> sim(scene);
   double initial_energy = sim.measures().total_energy();
   std::optional<std::int64_t> resumed_at;
+  std::optional<Checkpoint<Dim>> checkpoint;
   if (!options.resume_from.empty()) {
-    Checkpoint<Dim> checkpoint = read_checkpoint<Dim>(options.resume_from);
-    resumed_at = checkpoint.clock.step;
-    initial_energy = checkpoint.initial_energy;
-    sim.restore(std::move(checkpoint.particles), checkpoint.clock, checkpoint.dissipated_energy,
-                checkpoint.resorts);
+    checkpoint = read_checkpoint<Dim>(options.resume_from);
+    resumed_at = checkpoint->clock.step;
+    initial_energy = checkpoint->initial_energy;
+    sim.restore(checkpoint->particles, checkpoint->clock, checkpoint->dissipated_energy, checkpoint->resorts);
   }
   std::unique_ptr<ProbeSet<Dim>> probes;
   if (scene.probes.enabled) {
@@ -219,6 +227,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   SeriesWriter series = resumed_at ? SeriesWriter(options.out_dir / "series.csv", columns, *resumed_at)
                                    : SeriesWriter(options.out_dir / "series.csv", columns);
   EventFile events(options.out_dir / "events.jsonl", resumed_at);
+  if (probes && checkpoint) probes->load(checkpoint->observers, sim, events.kept());
   CheckpointRing<Dim> checkpoints(options.out_dir, scene.output, initial_energy);
   std::size_t kicks_seen = 0;
   std::vector<double> row;
@@ -253,7 +262,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
         measures.state_unusable || (!measures.blow_up_reason.empty() && policy != RunPolicy::continue_run);
     const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes && probes->kicked();
     if (probes) events.write_new(probes->log(), options.progress);
-    checkpoints.after_step(sim, scene.resolved);
+    checkpoints.after_step(sim, scene.resolved, probes.get());
     if (probes && probes->kicks() > kicks_seen) {
       kicks_seen = probes->kicks();
       checkpoints.pin_newest();

@@ -1,10 +1,22 @@
 #pragma once
 // Observers of a run (the probes): they are shown the simulation, read-only, at named stage boundaries
 // of every step, and never change it (ARCHITECTURE.md, "Probes observe").
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
 namespace ks {
 
 template <int Dim>
 class Simulation;
+
+// What observers remember from step to step, as a checkpoint keeps it: small values as JSON (under each
+// observer's name), per-particle arrays as doubles (in the particles' array order at the checkpoint).
+struct ObserverMemory {
+  nlohmann::json values = nlohmann::json::object();
+  std::map<std::string, std::vector<double>> arrays;
+};
 
 // The stage boundaries of one step, in the order they come:
 //   after_p2g          mass, momentum and force are on the grid (walls folded), v_i = p_i / m_i
