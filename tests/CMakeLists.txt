@@ -13,8 +13,9 @@ add_executable(kickscope_tests
   test_probes.cpp
   test_kick_detection.cpp
   test_checkpoint.cpp
+  test_replay.cpp
 )
-target_link_libraries(kickscope_tests PRIVATE kickscope_run Catch2::Catch2)
+target_link_libraries(kickscope_tests PRIVATE kickscope_replay Catch2::Catch2)
 target_compile_definitions(kickscope_tests PRIVATE
   KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KICKSCOPE_BINARY="$<TARGET_FILE:kickscope>")
 add_dependencies(kickscope_tests kickscope)

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "core/errors.h"
+#include "replay/replay.h"
 #include "run/run_case.h"
 
 int main(int argc, char** argv) {
@@ -32,6 +33,25 @@ int main(int argc, char** argv) {
   run->add_option("--policy", policy,
                   "what ends a run early: continue, stop_at_kick or stop_at_blow_up (default)");
 
+  std::string replay_dir;
+  int replay_event = -1, lead = 200;
+  long long replay_from = -1, replay_to = -1;
+  std::vector<std::string> replay_overrides;
+  int replay_threads = 1;
+  CLI::App* replay = app.add_subcommand(
+      "replay",
+      "re-run a window of a run from its checkpoints, checking every state hash (what-if with --set)");
+  replay->add_option("dir", replay_dir, "the run's output folder")->required();
+  auto* event_option =
+      replay->add_option("--event", replay_event, "the event's line in events.jsonl, from 0");
+  auto* from_option = replay->add_option("--from", replay_from, "first step of the window");
+  auto* to_option = replay->add_option("--to", replay_to, "last step of the window");
+  event_option->excludes(from_option)->excludes(to_option);
+  from_option->needs(to_option);
+  replay->add_option("--lead", lead, "with --event: start at least this many steps before its onset");
+  replay->add_option("--set", replay_overrides, "a what-if: change the variant from the checkpoint on");
+  replay->add_option("--threads", replay_threads, "OpenMP threads")->check(CLI::Range(1, 256));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -39,6 +59,44 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
+  if (replay->parsed()) {
+    try {
+      ks::ReplayRequest request;
+      request.run_dir = replay_dir;
+      if (replay_event >= 0) request.event = replay_event;
+      if (replay_from >= 0) request.from = replay_from, request.to = replay_to;
+      request.overrides = replay_overrides;
+      request.lead_steps = lead;
+      request.threads = replay_threads;
+      const nlohmann::json report = ks::replay(request);
+      const nlohmann::json& mismatch = report["hash_check"]["first_mismatch"];
+      std::printf("kickscope replay  %s from %s, steps %lld..%lld%s\n", replay_dir.c_str(),
+                  report["checkpoint"].get<std::string>().c_str(), report["from_step"].get<long long>(),
+                  report["to_step"].get<long long>(),
+                  replay_overrides.empty() ? "" : " (what-if, --set from the checkpoint on)");
+      std::printf(
+          "  hashes      %lld steps compared with the run: %s\n",
+          report["hash_check"]["steps_compared"].get<long long>(),
+          mismatch.is_null()
+              ? "all equal"
+              : ("first differs at step " + std::to_string(mismatch["step"].get<long long>())).c_str());
+      if (report.contains("kick_reproduced"))
+        std::printf("  kick        %s\n",
+                    report["kick_reproduced"].get<bool>()
+                        ? "reproduced at the same step"
+                        : (report["first_kick"].is_null() ? "none in the window" : "at another step"));
+      std::printf("  status      %s; report in %s/%s/replay.json\n",
+                  report["status"].get<std::string>().c_str(), replay_dir.c_str(),
+                  report["outputs"]["folder"].get<std::string>().c_str());
+      return 0;
+    } catch (const ks::SceneError& error) {
+      std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
+      return 2;
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "kickscope: error: %s\n", error.what());
+      return 1;
+    }
+  }
   if (resume.empty() && (case_file.empty() || out_dir.empty())) {
     std::fprintf(stderr, "kickscope run: give CASE and --out DIR, or --resume DIR\n");
     return 2;

@@ -224,9 +224,10 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   std::vector<std::string> columns = kSeriesColumns;
   if (probes)
     for (std::string& column : probes->columns()) columns.push_back(std::move(column));
-  SeriesWriter series = resumed_at ? SeriesWriter(options.out_dir / "series.csv", columns, *resumed_at)
-                                   : SeriesWriter(options.out_dir / "series.csv", columns);
-  EventFile events(options.out_dir / "events.jsonl", resumed_at);
+  const std::optional<std::int64_t> continued = options.continue_outputs ? resumed_at : std::nullopt;
+  SeriesWriter series = continued ? SeriesWriter(options.out_dir / "series.csv", columns, *continued)
+                                  : SeriesWriter(options.out_dir / "series.csv", columns);
+  EventFile events(options.out_dir / "events.jsonl", continued);
   if (probes && checkpoint) probes->load(checkpoint->observers, sim, events.kept());
   CheckpointRing<Dim> checkpoints(options.out_dir, scene.output, initial_energy);
   std::size_t kicks_seen = 0;
@@ -236,7 +237,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   FrameWriter frames(options.out_dir, Dim, frame_stem);
   RunExtremes extremes;
   extremes.add(sim.measures(), 0.0);
-  if (!resumed_at) {
+  if (!continued) {
     series_row(sim, probes.get(), row);
     series.row(row, hash_hex(sim.state_hash()));
   }
@@ -253,7 +254,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
   const RunPolicy policy = scene.probes.policy;
-  while (!sim.reached_end_time()) {
+  while (!sim.reached_end_time() && (options.end_step < 0 || sim.clock().step < options.end_step)) {
     sim.step();
     extremes.add(sim.measures(), sim.effective_cfl());
     const StateMeasures& measures = sim.measures();
@@ -268,7 +269,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
       checkpoints.pin_newest();
     }
     if (blew_up || stop_for_kick || sim.clock().step % scene.output.series_interval == 0 ||
-        sim.reached_end_time()) {
+        sim.reached_end_time() || sim.clock().step == options.end_step) {
       series_row(sim, probes.get(), row);
       series.row(row, hash_hex(sim.state_hash()));
     }

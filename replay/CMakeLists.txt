@@ -1,0 +1,4 @@
+# Replay of a run's window from its checkpoints: hash checks and what-if variants.
+add_library(kickscope_replay replay.cpp)
+target_include_directories(kickscope_replay PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kickscope_replay PUBLIC kickscope_run)

@@ -1,0 +1,29 @@
+#pragma once
+// `kickscope replay`: re-runs a window of a finished run from one of its checkpoints, bit for bit, and
+// checks every step's state hash against the run's series.csv; with --set, the same window with another
+// variant from the checkpoint on (a what-if), and whether the kick still happens.
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ks {
+
+struct ReplayRequest {
+  std::filesystem::path run_dir;
+  std::optional<int> event;              // the event's line in events.jsonl, from 0
+  std::optional<std::int64_t> from, to;  // or a window of steps
+  std::vector<std::string> overrides;    // a what-if variant (empty: the run's own)
+  std::int64_t lead_steps = 200;         // --event: start at least this many steps before its onset
+  std::int64_t after_steps = 20;         // --event: end this many steps after it
+  int threads = 1;
+};
+
+// Runs the replay into run_dir/replay-event-K (or replay-S-S2), writes replay.json there and returns
+// it. Throws IoError (no usable checkpoint early enough, no such event) or SceneError (a --set the
+// checkpoint cannot take).
+nlohmann::json replay(const ReplayRequest& request);
+
+}  // namespace ks
