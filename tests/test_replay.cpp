@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "core/errors.h"
@@ -43,7 +44,20 @@ TEST_CASE(
   CHECK(report["hash_check"]["steps_compared"].get<long>() >= onset - 1500);
   CHECK(report["kick_reproduced"] == true);
   CHECK(report["first_kick"]["step"] == onset);
-  CHECK(fs::exists(run / ("replay-event-" + std::to_string(kick_line)) / "replay.json"));
+  const fs::path folder = run / ("replay-event-" + std::to_string(kick_line));
+  CHECK(fs::exists(folder / "replay.json"));
+
+  // The same window replayed again gives the same files, byte for byte (nothing in them is a timestamp).
+  auto text = [](const fs::path& file) {
+    std::ifstream in(file);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string series = text(folder / "series.csv"), events = text(folder / "events.jsonl"),
+                    written = text(folder / "replay.json");
+  ks::replay(request);
+  CHECK(text(folder / "series.csv") == series);
+  CHECK(text(folder / "events.jsonl") == events);
+  CHECK(text(folder / "replay.json") == written);
 
   // What if the step had been the CFL one from the same state on?
   ks::ReplayRequest what_if = request;
