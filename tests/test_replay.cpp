@@ -15,7 +15,7 @@
 namespace fs = std::filesystem;
 
 TEST_CASE(
-    "a replay of a kick's window reproduces it bit for bit; a what-if with a smaller step does not kick",
+    "a replay of a kick's window reproduces it bit for bit, and a what-if with the CFL step does not kick",
     "[replay]") {
   const fs::path run = fs::temp_directory_path() / "kickscope-replay-run";
   fs::remove_all(run);
