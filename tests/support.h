@@ -1,10 +1,17 @@
 #pragma once
 // Small helpers shared by the verification tests.
 #include <omp.h>
+#include <unistd.h>
 
 #include <string>
 
 namespace ks_test {
+
+// A folder name of its own for this test process: test processes may run side by side (ctest -j, two
+// checkouts on one machine), and a fixed name would let one delete what another is writing.
+inline std::string unique_name(const std::string& name) {
+  return name + "-" + std::to_string(static_cast<long>(getpid()));
+}
 
 inline std::string case_path(const std::string& name) {
   return std::string(KICKSCOPE_SOURCE_DIR) + "/cases/" + name + ".json";

@@ -27,7 +27,8 @@ namespace fs = std::filesystem;
 
 struct TemporaryFolder {
   fs::path path;
-  explicit TemporaryFolder(const std::string& name) : path(fs::temp_directory_path() / name) {
+  explicit TemporaryFolder(const std::string& name)
+      : path(fs::temp_directory_path() / ks_test::unique_name(name)) {
     fs::remove_all(path);
     fs::create_directories(path);
   }

@@ -48,7 +48,8 @@ std::vector<std::vector<double>> read_series(const std::filesystem::path& file,
 
 LabelledRun run_labelled(const std::string& case_name, const std::vector<std::string>& overrides,
                          const std::string& label) {
-  const std::filesystem::path out = std::filesystem::temp_directory_path() / ("kickscope-labelled-" + label);
+  const std::filesystem::path out =
+      std::filesystem::temp_directory_path() / ks_test::unique_name("kickscope-labelled-" + label);
   std::filesystem::remove_all(out);
   std::vector<std::string> all = overrides;
   all.push_back("output.frame_interval=0");

@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 TEST_CASE(
     "a replay of a kick's window reproduces it bit for bit, and a what-if with the CFL step does not kick",
     "[replay]") {
-  const fs::path run = fs::temp_directory_path() / "kickscope-replay-run";
+  const fs::path run = fs::temp_directory_path() / ks_test::unique_name("kickscope-replay-run");
   fs::remove_all(run);
   // dt four times the stable one: the kick at step 1777, checkpoints every 250 steps.
   const ks::Scene scene = ks::load_scene(
