@@ -33,25 +33,6 @@ std::vector<nlohmann::json> read_events(const std::filesystem::path& file) {
   return events;
 }
 
-// The newest checkpoint of the run at or before `step` that reads back whole.
-std::filesystem::path checkpoint_before(const std::filesystem::path& run_dir, std::int64_t step) {
-  const std::vector<std::filesystem::path> files = list_checkpoints(run_dir / "checkpoints");
-  std::string steps;
-  for (auto file = files.rbegin(); file != files.rend(); ++file) {
-    steps += ' ';
-    steps += file->filename().string();
-    const std::int64_t at = std::stoll(file->filename().string().substr(11, 9));
-    if (at > step) continue;
-    try {
-      checkpoint_scene(*file);
-      return *file;
-    } catch (const IoError&) {
-    }
-  }
-  throw IoError(fmt::format("no usable checkpoint at or before step {} in {} (it has:{})", step,
-                            (run_dir / "checkpoints").string(), steps.empty() ? " none" : steps));
-}
-
 }  // namespace
 
 nlohmann::json replay(const ReplayRequest& request) {
@@ -75,7 +56,8 @@ nlohmann::json replay(const ReplayRequest& request) {
   }
   if (!request.overrides.empty()) name += "-whatif";
 
-  const std::filesystem::path checkpoint = checkpoint_before(request.run_dir, from);
+  std::vector<std::string> skipped;  // corrupt ones are passed over, as a resume does
+  const std::filesystem::path checkpoint = newest_usable_checkpoint(request.run_dir, skipped, from);
   std::vector<std::string> overrides = request.overrides;
   overrides.push_back("output.checkpoint_interval=0");  // a replay does not feed the run's ring
   const Scene scene = parse_scene(checkpoint_scene(checkpoint), overrides, "replay");
@@ -99,7 +81,8 @@ nlohmann::json replay(const ReplayRequest& request) {
   nlohmann::json report = {
       {"run", request.run_dir.string()},
       {"checkpoint", checkpoint.filename().string()},
-      {"from_step", std::stoll(checkpoint.filename().string().substr(11, 9))},
+      {"from_step", checkpoint_step(checkpoint)},
+      {"skipped_checkpoints", skipped},
       {"to_step", summary["steps"]},
       {"event", event},
       {"what_if", request.overrides},

@@ -10,6 +10,24 @@
 #include "replay/replay.h"
 #include "run/run_case.h"
 
+namespace {
+
+// Runs a command, mapping what it throws to the exit codes: 2 for bad input, 1 for anything else.
+template <class Command>
+int exit_code_of(Command&& command) {
+  try {
+    return command();
+  } catch (const ks::SceneError& error) {
+    std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
+    return 2;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "kickscope: error: %s\n", error.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"kickscope: find, replay and fix the kinematic anomaly of the Material Point Method"};
   app.require_subcommand(1);
@@ -60,7 +78,7 @@ int main(int argc, char** argv) {
   }
 
   if (replay->parsed()) {
-    try {
+    return exit_code_of([&] {
       ks::ReplayRequest request;
       request.run_dir = replay_dir;
       if (replay_event >= 0) request.event = replay_event;
@@ -89,13 +107,7 @@ int main(int argc, char** argv) {
                   report["status"].get<std::string>().c_str(), replay_dir.c_str(),
                   report["outputs"]["folder"].get<std::string>().c_str());
       return 0;
-    } catch (const ks::SceneError& error) {
-      std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
-      return 2;
-    } catch (const std::exception& error) {
-      std::fprintf(stderr, "kickscope: error: %s\n", error.what());
-      return 1;
-    }
+    });
   }
   if (resume.empty() && (case_file.empty() || out_dir.empty())) {
     std::fprintf(stderr, "kickscope run: give CASE and --out DIR, or --resume DIR\n");
@@ -106,7 +118,7 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  try {
+  return exit_code_of([&] {
     if (!end_time.empty()) overrides.push_back("end_time=" + end_time);
     if (!policy.empty()) overrides.push_back("probes.policy=" + policy);
     std::filesystem::path checkpoint;
@@ -133,11 +145,5 @@ int main(int argc, char** argv) {
     const ks::RunOutcome outcome = ks::run_case(scene, options);
     std::fputs(ks::format_summary(outcome.summary, out_dir).c_str(), stdout);
     return 0;
-  } catch (const ks::SceneError& error) {
-    std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
-    return 2;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "kickscope: error: %s\n", error.what());
-    return 1;
-  }
+  });
 }

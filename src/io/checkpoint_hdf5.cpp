@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <regex>
+#include <string_view>
 #include <system_error>
 #include <type_traits>
 
@@ -60,6 +61,10 @@ constexpr hsize_t components() {
 
 std::filesystem::path checkpoint_name(std::int64_t step) {
   return fmt::format("checkpoint-{:09d}.h5", step);
+}
+
+std::int64_t checkpoint_step(const std::filesystem::path& file) {
+  return std::stoll(file.filename().string().substr(std::string_view("checkpoint-").size(), 9));
 }
 
 std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& dir) {

@@ -48,5 +48,7 @@ int checkpoint_dimension(const std::filesystem::path& file);
 // Checkpoint files of a folder, oldest first (by the step in their name, checkpoint-NNNNNNNNN.h5).
 std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& dir);
 std::filesystem::path checkpoint_name(std::int64_t step);
+// The step in a checkpoint's file name (the inverse of checkpoint_name).
+std::int64_t checkpoint_step(const std::filesystem::path& file);
 
 }  // namespace ks

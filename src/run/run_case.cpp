@@ -349,9 +349,10 @@ std::string si(double value, const char* unit) {
 }  // namespace
 
 std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_dir,
-                                               std::vector<std::string>& skipped) {
+                                               std::vector<std::string>& skipped, std::int64_t at_most) {
   const std::vector<std::filesystem::path> files = list_checkpoints(run_dir / "checkpoints");
   for (auto file = files.rbegin(); file != files.rend(); ++file) {
+    if (checkpoint_step(*file) > at_most) continue;
     try {
       if (checkpoint_dimension(*file) == 3)
         read_checkpoint<3>(*file);
@@ -362,7 +363,10 @@ std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_
       skipped.push_back(error.what());
     }
   }
-  throw IoError(fmt::format("cannot resume: no usable checkpoint in {}", (run_dir / "checkpoints").string()));
+  const std::string bound =
+      at_most < std::numeric_limits<std::int64_t>::max() ? fmt::format(" at or before step {}", at_most) : "";
+  throw IoError(fmt::format("cannot resume (or replay): no usable checkpoint{} in {} (it has {})", bound,
+                            (run_dir / "checkpoints").string(), files.size()));
 }
 
 nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint) {

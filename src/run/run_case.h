@@ -3,6 +3,7 @@
 // ARCHITECTURE.md contract into the output folder: summary.json, series.csv, frames.h5 + frames.xdmf.
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -29,10 +30,12 @@ struct RunOutcome {
 // (status "blew-up"), not an error.
 RunOutcome run_case(const Scene& scene, const RunOptions& options);
 
-// The newest checkpoint of DIR/checkpoints that reads back whole; those skipped on the way (corrupt or
-// truncated) are named in `skipped`. Throws IoError when there is none: a resume never starts over.
-std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_dir,
-                                               std::vector<std::string>& skipped);
+// The newest checkpoint of DIR/checkpoints at or before step `at_most` that reads back whole; those
+// skipped on the way (corrupt or truncated) are named in `skipped`. Throws IoError when there is none: a
+// resume or a replay never starts over.
+std::filesystem::path newest_usable_checkpoint(
+    const std::filesystem::path& run_dir, std::vector<std::string>& skipped,
+    std::int64_t at_most = std::numeric_limits<std::int64_t>::max());
 // The resolved scene a checkpoint was written by.
 nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint);
 
