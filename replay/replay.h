@@ -1,7 +1,9 @@
 #pragma once
 // `kickscope replay`: re-runs a window of a finished run from one of its checkpoints, bit for bit, and
-// checks every step's state hash against the run's series.csv; with --set, the same window with another
-// variant from the checkpoint on (a what-if), and whether the kick still happens.
+// checks every step's state hash against the run's series.csv (and, on a mismatch, tells the stage from a
+// second replay); traces the event's region at every stage into trace.h5 and names the first step and
+// stage where its quantities leave their bounds; with --set, the same window with another variant from
+// the checkpoint on (a what-if): whether the kick still happens and how the probes differ.
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -19,6 +21,11 @@ struct ReplayRequest {
   std::int64_t lead_steps = 200;         // --event: start at least this many steps before its onset
   std::int64_t after_steps = 20;         // --event: end this many steps after it
   int threads = 1;
+  // Deep diagnostics (trace.h5): this many steps before the event's onset (or the window's end) to the
+  // end, of the event's region (or `region`, min then max corner, m) grown by margin_cells; 0: none.
+  std::int64_t trace_steps = 50;
+  int margin_cells = 3;
+  std::vector<double> region;
 };
 
 // Runs the replay into run_dir/replay-event-K (or replay-S-S2), writes replay.json there and returns

@@ -1,5 +1,6 @@
 // Replay (replay/replay.h): a window of a kicked run re-run from its checkpoint reproduces the kick at the
-// same step with every state hash matching; a what-if variant from the same checkpoint does not kick.
+// same step with every state hash matching and traces its region; a what-if variant from the same
+// checkpoint does not kick; a hash that differs from the run's is told apart from a nondeterministic replay.
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
@@ -46,6 +47,14 @@ TEST_CASE(
   CHECK(report["first_kick"]["step"] == onset);
   const fs::path folder = run / ("replay-event-" + std::to_string(kick_line));
   CHECK(fs::exists(folder / "replay.json"));
+  // The kick's region traced from 50 steps before it: something in it was out of bounds by the kick.
+  const nlohmann::json& trace = report["trace"];
+  CHECK(fs::exists(folder / "trace.h5"));
+  CHECK(trace["steps"][0] == onset - 50);
+  CHECK(trace["particles"].get<int>() >= report["event"]["where"]["particle_count"].get<int>());
+  REQUIRE(trace["first_out_of_bounds"].is_object());
+  CHECK(trace["first_out_of_bounds"]["step"].get<long>() <= onset);
+  CHECK(trace["peaks"].contains("node_acceleration"));
 
   // The same window replayed again gives the same files, byte for byte (nothing in them is a timestamp).
   auto text = [](const fs::path& file) {
@@ -53,11 +62,12 @@ TEST_CASE(
     return std::string(std::istreambuf_iterator<char>(in), {});
   };
   const std::string series = text(folder / "series.csv"), events = text(folder / "events.jsonl"),
-                    written = text(folder / "replay.json");
+                    written = text(folder / "replay.json"), traced = text(folder / "trace.h5");
   ks::replay(request);
   CHECK(text(folder / "series.csv") == series);
   CHECK(text(folder / "events.jsonl") == events);
   CHECK(text(folder / "replay.json") == written);
+  CHECK(text(folder / "trace.h5") == traced);
 
   // What if the step had been the CFL one from the same state on?
   ks::ReplayRequest what_if = request;
@@ -67,6 +77,31 @@ TEST_CASE(
   CHECK(changed["first_kick"].is_null());
   CHECK(changed["status"] == "completed");
   CHECK_FALSE(changed["hash_check"]["first_mismatch"].is_null());  // it went another way
+
+  // A variant that keeps other particle arrays: FLIP has no affine matrix, which is dropped.
+  what_if.overrides = {"solver.transfer=flip"};
+  const nlohmann::json flip = ks::replay(what_if);
+  CHECK(flip["conformed_arrays"] == nlohmann::json{"affine: dropped"});
+  CHECK(flip["verdict"].is_string());
+  CHECK_FALSE(flip["probe_differences"].empty());
+  CHECK(flip["event_counts"]["run"].contains("kick_detector"));
+
+  // A run whose series says another hash at one step (as if made by another build): two replays agree
+  // stage by stage, so the finding blames the run, at that step.
+  {
+    std::ifstream in(run / "series.csv");
+    std::string all(std::istreambuf_iterator<char>(in), {}), row = "\n" + std::to_string(onset - 10) + ",";
+    const std::size_t at = all.find(row), end = all.find('\n', at + 1);
+    REQUIRE(at != std::string::npos);
+    all.replace(end - 16, 16, "0123456789abcdef");
+    std::ofstream(run / "series.csv") << all;
+  }
+  const nlohmann::json doctored = ks::replay(request);
+  const nlohmann::json& mismatch = doctored["hash_check"]["first_mismatch"];
+  REQUIRE(mismatch.is_object());
+  CHECK(mismatch["step"] == onset - 10);
+  CHECK(mismatch["finding"].get<std::string>().find("two replays agree") == 0);
+  CHECK_FALSE(mismatch.contains("diverging_stage"));
 
   ks::ReplayRequest too_early;
   too_early.run_dir = run, too_early.from = 10, too_early.to = 50;

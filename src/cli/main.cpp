@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 #include <cstdio>
 #include <filesystem>
 
@@ -56,6 +57,9 @@ int main(int argc, char** argv) {
   long long replay_from = -1, replay_to = -1;
   std::vector<std::string> replay_overrides;
   int replay_threads = 1;
+  long long trace_steps = 50;
+  int margin_cells = 3;
+  std::vector<double> region;
   CLI::App* replay = app.add_subcommand(
       "replay",
       "re-run a window of a run from its checkpoints, checking every state hash (what-if with --set)");
@@ -69,6 +73,13 @@ int main(int argc, char** argv) {
   replay->add_option("--lead", lead, "with --event: start at least this many steps before its onset");
   replay->add_option("--set", replay_overrides, "a what-if: change the variant from the checkpoint on");
   replay->add_option("--threads", replay_threads, "OpenMP threads")->check(CLI::Range(1, 256));
+  replay->add_option("--trace-steps", trace_steps,
+                     "trace.h5: this many steps before the event (or the window's end) to the end; 0: none")
+      ->check(CLI::NonNegativeNumber);
+  replay->add_option("--margin", margin_cells, "trace.h5: cells around the event's region")
+      ->check(CLI::NonNegativeNumber);
+  replay->add_option("--region", region, "trace.h5: the region's min then max corner, m (x0,y0,x1,y1)")
+      ->delimiter(',');
 
   try {
     app.parse(argc, argv);
@@ -86,6 +97,9 @@ int main(int argc, char** argv) {
       request.overrides = replay_overrides;
       request.lead_steps = lead;
       request.threads = replay_threads;
+      request.trace_steps = trace_steps;
+      request.margin_cells = margin_cells;
+      request.region = region;
       const nlohmann::json report = ks::replay(request);
       const nlohmann::json& mismatch = report["hash_check"]["first_mismatch"];
       std::printf("kickscope replay  %s from %s, steps %lld..%lld%s\n", replay_dir.c_str(),
@@ -103,6 +117,21 @@ int main(int argc, char** argv) {
                     report["kick_reproduced"].get<bool>()
                         ? "reproduced at the same step"
                         : (report["first_kick"].is_null() ? "none in the window" : "at another step"));
+      if (report.contains("verdict"))
+        std::printf("  what-if     %s\n", report["verdict"].get<std::string>().c_str());
+      const nlohmann::json& trace = report["trace"];
+      if (trace.contains("file")) {
+        const nlohmann::json& first = trace["first_out_of_bounds"];
+        std::printf("  trace       %s: %lld particles, %lld nodes, steps %lld..%lld\n",
+                    trace["file"].get<std::string>().c_str(), trace["particles"].get<long long>(),
+                    trace["nodes"].get<long long>(), trace["steps"][0].get<long long>(),
+                    trace["steps"][1].get<long long>());
+        std::printf("  first out   %s\n",
+                    first.is_null() ? "nothing left its bounds"
+                                    : fmt::format("step {}: {}", first["step"].get<long long>(),
+                                                  first["message"].get<std::string>())
+                                          .c_str());
+      }
       std::printf("  status      %s; report in %s/%s/replay.json\n",
                   report["status"].get<std::string>().c_str(), replay_dir.c_str(),
                   report["outputs"]["folder"].get<std::string>().c_str());

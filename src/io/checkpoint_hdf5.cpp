@@ -11,35 +11,12 @@
 
 #include "core/errors.h"
 #include "core/state_hash.h"
+#include "io/hdf5_attributes.h"
 
 namespace ks {
 namespace {
 
 constexpr const char* kFormat = "kickscope-checkpoint-1";
-
-void write_string(H5::H5Object& object, const std::string& name, const std::string& value) {
-  const H5::StrType type(H5::PredType::C_S1, std::max<std::size_t>(value.size(), 1));
-  object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR)).write(type, value);
-}
-
-std::string read_string(const H5::H5Object& object, const std::string& name) {
-  const H5::Attribute attribute = object.openAttribute(name);
-  std::string value;
-  attribute.read(attribute.getStrType(), value);
-  return value;
-}
-
-template <class T>
-void write_scalar(H5::H5Object& object, const std::string& name, const H5::PredType& type, T value) {
-  object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR)).write(type, &value);
-}
-
-template <class T>
-T read_scalar(const H5::H5Object& object, const std::string& name, const H5::PredType& type) {
-  T value{};
-  object.openAttribute(name).read(type, &value);
-  return value;
-}
 
 // An array's element as HDF5 sees it: ids are 32-bit unsigned, everything else a block of doubles.
 template <class T>

@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "io/hdf5_attributes.h"
 
 namespace ks {
 namespace {
@@ -24,11 +25,6 @@ void write_dataset(H5::Group& group, const std::string& name, const H5::PredType
   const H5::DataSpace space(components == 1 ? 1 : 2, dims);
   const H5::DataSet dataset = group.createDataSet(name, type, space);
   if (count > 0) dataset.write(data, type);  // an empty frame has no buffer to write
-}
-
-template <class T>
-void write_attribute(H5::H5Object& object, const std::string& name, const H5::PredType& type, T value) {
-  object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR)).write(type, &value);
 }
 
 // The XDMF attribute type ParaView needs to interpret a field with this many components.
@@ -69,10 +65,8 @@ FrameWriter::FrameWriter(const std::filesystem::path& dir, int dimension, const 
   }
   try {
     file_ = std::make_unique<H5::H5File>(h5_path_.string(), H5F_ACC_TRUNC);
-    write_attribute(*file_, "dimension", H5::PredType::NATIVE_INT, dimension_);
-    const H5::StrType format_type(H5::PredType::C_S1, kFormat.size());
-    file_->createAttribute("format", format_type, H5::DataSpace(H5S_SCALAR))
-        .write(format_type, std::string(kFormat));
+    write_scalar(*file_, "dimension", H5::PredType::NATIVE_INT, dimension_);
+    write_string(*file_, "format", std::string(kFormat));
     file_->createGroup("frames");
     file_->createGroup("connectivity");
     file_->flush(H5F_SCOPE_LOCAL);
@@ -96,8 +90,8 @@ void FrameWriter::write(std::int64_t step, double time, std::size_t count, const
   std::string connectivity;
   try {
     H5::Group group = file_->createGroup("frames/" + frame);
-    write_attribute(group, "step", H5::PredType::NATIVE_INT64, step);
-    write_attribute(group, "time", H5::PredType::NATIVE_DOUBLE, time);
+    write_scalar(group, "step", H5::PredType::NATIVE_INT64, step);
+    write_scalar(group, "time", H5::PredType::NATIVE_DOUBLE, time);
     write_dataset(group, "position", H5::PredType::NATIVE_DOUBLE, count, dimension_, positions);
     write_dataset(group, "id", H5::PredType::NATIVE_UINT32, count, 1, ids);
     for (const FrameField& field : fields) {

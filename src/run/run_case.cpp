@@ -203,24 +203,31 @@ class ProgressLine {
 };
 
 template <int Dim>
-nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
+nlohmann::json run_dimension(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra) {
   omp_set_num_threads(std::max(1, options.threads));
   std::filesystem::create_directories(options.out_dir);
   Simulation<Dim> sim(scene);
   double initial_energy = sim.measures().total_energy();
   std::optional<std::int64_t> resumed_at;
   std::optional<Checkpoint<Dim>> checkpoint;
+  std::vector<std::string> conformed;
   if (!options.resume_from.empty()) {
     checkpoint = read_checkpoint<Dim>(options.resume_from);
     resumed_at = checkpoint->clock.step;
     initial_energy = checkpoint->initial_energy;
+    if (options.conform_arrays) conformed = sim.conform(checkpoint->particles);
     sim.restore(checkpoint->particles, checkpoint->clock, checkpoint->dissipated_energy, checkpoint->resorts);
   }
   std::unique_ptr<ProbeSet<Dim>> probes;
+  ObserverChain<Dim> observers;
+  ObservedFields needs = extra.needs;
   if (scene.probes.enabled) {
     probes = std::make_unique<ProbeSet<Dim>>(scene, sim);
-    sim.set_observer(probes.get(), probes->needs());
+    observers.add(probes.get());
+    needs |= probes->needs();
   }
+  observers.add(extra.observer);
+  if (!observers.empty()) sim.set_observer(&observers, needs);
   std::vector<std::string> columns = kSeriesColumns;
   if (probes)
     for (std::string& column : probes->columns()) columns.push_back(std::move(column));
@@ -333,7 +340,9 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
       {"version", KICKSCOPE_VERSION}};
   if (!reason.empty()) summary["reason"] = reason;
   if (resumed_at)
-    summary["resumed_from"] = {{"checkpoint", options.resume_from.string()}, {"step", *resumed_at}};
+    summary["resumed_from"] = {{"checkpoint", options.resume_from.string()},
+                               {"step", *resumed_at},
+                               {"conformed_arrays", conformed}};
   write_json_file(options.out_dir / "summary.json", summary);
   return summary;
 }
@@ -374,8 +383,15 @@ nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint) {
                                                : read_checkpoint<2>(checkpoint).scene;
 }
 
+template <int Dim>
+RunOutcome run_scene(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra) {
+  return {run_dimension<Dim>(scene, options, extra)};
+}
+template RunOutcome run_scene<2>(const Scene&, const RunOptions&, const ExtraObserver<2>&);
+template RunOutcome run_scene<3>(const Scene&, const RunOptions&, const ExtraObserver<3>&);
+
 RunOutcome run_case(const Scene& scene, const RunOptions& options) {
-  return {scene.dimension == 3 ? run_dimension<3>(scene, options) : run_dimension<2>(scene, options)};
+  return scene.dimension == 3 ? run_scene<3>(scene, options, {}) : run_scene<2>(scene, options, {});
 }
 
 std::string format_summary(const nlohmann::json& s, const std::filesystem::path& out_dir) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "scene/scene.h"
+#include "stepper/stage_observer.h"
 
 namespace ks {
 
@@ -20,6 +21,7 @@ struct RunOptions {
   std::filesystem::path resume_from;  // a checkpoint of a run in out_dir to continue from (empty: start)
   bool continue_outputs = true;       // resuming: continue out_dir's series and events (false: new ones)
   std::int64_t end_step = -1;         // stop after this step (a replay window), -1: at the end time
+  bool conform_arrays = false;        // resuming another variant's state (a what-if): Simulation::conform
 };
 
 struct RunOutcome {
@@ -29,6 +31,16 @@ struct RunOutcome {
 // Runs the scene; throws IoError when an output cannot be written. A run that blows up is an outcome
 // (status "blew-up"), not an error.
 RunOutcome run_case(const Scene& scene, const RunOptions& options);
+
+// An observer of the run besides the probes (a replay's tracer), with the fields it needs computed.
+template <int Dim>
+struct ExtraObserver {
+  StageObserver<Dim>* observer = nullptr;
+  ObservedFields needs;
+};
+// run_case for a scene of dimension Dim, shown also to `extra`.
+template <int Dim>
+RunOutcome run_scene(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra);
 
 // The newest checkpoint of DIR/checkpoints at or before step `at_most` that reads back whole; those
 // skipped on the way (corrupt or truncated) are named in `skipped`. Throws IoError when there is none: a

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "kernels/stencil.h"
@@ -63,6 +64,11 @@ class Simulation {
     return particles_.velocity_gradient.empty() ? particles_.observed_velocity_gradient
                                                 : particles_.velocity_gradient;
   }
+  // V_p sigma_p, what each particle put into this step's nodal forces (valid from after_p2g to after_g2p).
+  const std::vector<Mat<Dim>>& volume_stress() const { return volume_stress_; }
+  // The pressure that stress used where it is not P(J): the nodal-smoothed one (empty otherwise).
+  const std::vector<double>& smoothed_pressures() const { return smoothed_pressure_; }
+  const AnyKernel& kernel() const { return kernel_; }
   // The node box that particles touched this step (valid from after_p2g to after_g2p).
   const NodeRange<Dim>& active_nodes() const { return bins_.active_range(); }
   // rho0 h^d: the mass of a cell full of the fluid at rest.
@@ -85,6 +91,12 @@ class Simulation {
   // Puts the run back in a state it had (a checkpoint): particles, clock, the dissipated energy and the
   // re-sort count; the measures are recomputed from them. The particles must be this scene's.
   void restore(Particles<Dim> particles, const Clock& clock, double dissipated_energy, std::uint64_t resorts);
+  // Gives a state of another variant the optional arrays this scene's solver keeps, so that it can be
+  // restored (a what-if replay): a missing L or F is taken from the observed one when probes tracked it,
+  // else L starts at zero (the first step's viscous stress is zero) and F at J^(1/d) I (the fluid is
+  // isotropic); APIC's affine matrix starts at zero (the PIC-like state); arrays this solver does not
+  // keep are dropped. Returns what it changed, one line each.
+  std::vector<std::string> conform(Particles<Dim>& particles) const;
   const MaterialSpec& material() const { return material_; }
   MemoryUse memory_use() const;
 

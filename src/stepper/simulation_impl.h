@@ -209,6 +209,40 @@ void Simulation<Dim>::restore(Particles<Dim> particles, const Clock& clock, doub
   refresh_measures();
 }
 
+template <int Dim>
+std::vector<std::string> Simulation<Dim>::conform(Particles<Dim>& particles) const {
+  std::vector<std::string> changes;
+  const std::size_t n = particles.size();
+  // `observed`: what probes tracked of the same field, which is better than any default.
+  auto match = [&](std::vector<Mat<Dim>>& array, std::vector<Mat<Dim>>* observed, bool needed,
+                   const std::string& name, const std::string& default_name, auto&& fill) {
+    if (needed && array.empty()) {
+      if (observed && observed->size() == n) {
+        array = std::move(*observed);
+        observed->clear();
+        changes.push_back(name + ": added, from the observed one");
+      } else {
+        array.resize(n);
+        for (std::size_t p = 0; p < n; ++p) array[p] = fill(p);
+        changes.push_back(name + ": added, " + default_name);
+      }
+    } else if (!needed && !array.empty()) {
+      array.clear();
+      array.shrink_to_fit();
+      changes.push_back(name + ": dropped");
+    }
+  };
+  match(particles.affine, nullptr, !particles_.affine.empty(), "affine", "zero (the PIC-like state)",
+        [](std::size_t) { return Mat<Dim>::Zero(); });
+  match(particles.velocity_gradient, &particles.observed_velocity_gradient,
+        !particles_.velocity_gradient.empty(), "velocity_gradient", "zero",
+        [](std::size_t) { return Mat<Dim>::Zero(); });
+  match(particles.deformation_gradient, &particles.observed_deformation_gradient,
+        !particles_.deformation_gradient.empty(), "deformation_gradient", "J^(1/d) I",
+        [&](std::size_t p) { return Mat<Dim>(std::pow(particles.J[p], 1.0 / Dim) * Mat<Dim>::Identity()); });
+  return changes;
+}
+
 // Where the deformation stage of a G2P writes L (viscosity, observers) and the observed F.
 template <int Dim>
 void Simulation<Dim>::attach_deformation_outputs(G2PFields<Dim>& fields) {

@@ -50,4 +50,21 @@ class StageObserver {
   virtual void at_stage(Stage stage, const Simulation<Dim>& simulation) = 0;
 };
 
+// Several observers shown the same stages, in the order they were added (the probes, then a replay's
+// tracer).
+template <int Dim>
+class ObserverChain final : public StageObserver<Dim> {
+ public:
+  void add(StageObserver<Dim>* observer) {
+    if (observer) observers_.push_back(observer);
+  }
+  bool empty() const { return observers_.empty(); }
+  void at_stage(Stage stage, const Simulation<Dim>& simulation) override {
+    for (StageObserver<Dim>* observer : observers_) observer->at_stage(stage, simulation);
+  }
+
+ private:
+  std::vector<StageObserver<Dim>*> observers_;
+};
+
 }  // namespace ks
