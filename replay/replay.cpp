@@ -229,7 +229,12 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
         {"replay", event_counts(read_events(plan.out / "events.jsonl"), start, plan.to)}};
   }
   if (tracing) {
-    write_trace(plan.out / "trace.h5", tracer.trace());
+    write_trace(plan.out / "trace.h5", tracer.trace(),
+                {{"run", request.run_dir.string()},
+                 {"checkpoint", plan.checkpoint.filename().string()},
+                 {"event", plan.event.is_object() ? plan.event["message"].get<std::string>() : "a window"},
+                 {"what_if", nlohmann::json(request.overrides).dump()},
+                 {"scene", plan.scene.resolved.dump()}});
     const TraceBounds bounds = trace_bounds(plan.scene);
     const nlohmann::json findings = tracer.findings(bounds);
     const std::vector<std::int64_t>& steps = tracer.trace().steps;

@@ -65,8 +65,9 @@ struct Trace {
   std::vector<TraceStage> particles, nodes;
 };
 
-// Writes the trace as HDF5 (layout in the README, "trace.h5"); throws IoError.
-void write_trace(const std::filesystem::path& file, const Trace& trace);
+// Writes the trace as HDF5 (layout in the README, "trace.h5"), with `context` (what was replayed) among
+// the root attributes; throws IoError.
+void write_trace(const std::filesystem::path& file, const Trace& trace, const nlohmann::json& context);
 
 // Where to look: a box in metres (a point is a box too), grown by margin_cells on every side, and
 // particles to follow wherever they are.
@@ -426,7 +427,7 @@ nlohmann::json TraceRecorder<Dim>::findings(const TraceBounds& bounds) const {
   for (std::size_t r = 0; r < trace_.steps.size(); ++r) {
     if (trace_.effective_cfl[r] > bounds.cfl)
       note("cfl", r, "step", {{"value", trace_.effective_cfl[r]}, {"bound", bounds.cfl}},
-           fmt::format("step {}: effective CFL {:.3g} > {:.3g}", trace_.steps[r], trace_.effective_cfl[r],
+           fmt::format("effective CFL {:.3g} > {:.3g}", trace_.effective_cfl[r],
                        bounds.cfl));
     // Grid update: node accelerations (and how light the node was).
     if (r < trace_detail::records(trace_.nodes[1], Nn)) {

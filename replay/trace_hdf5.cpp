@@ -90,7 +90,7 @@ void write_stages(H5::Group& kind, const std::vector<TraceStage>& stages, std::s
 
 }  // namespace
 
-void write_trace(const std::filesystem::path& file, const Trace& trace) {
+void write_trace(const std::filesystem::path& file, const Trace& trace, const nlohmann::json& context) {
   try {
     H5::Exception::dontPrint();
     H5::FileCreatPropList create;
@@ -104,6 +104,7 @@ void write_trace(const std::filesystem::path& file, const Trace& trace) {
                  "every traced step; /particles/STAGE/FIELD and /nodes/STAGE/FIELD are [step][item][component], "
                  "the steps are /steps/step, the items /particles/id and /nodes/index");
     for (const auto& [name, value] : trace.attributes.items()) write_json_attribute(root, name, value);
+    for (const auto& [name, value] : context.items()) write_json_attribute(root, name, value);
     const std::size_t steps = trace.steps.size(), P = trace.particle_ids.size();
     const std::size_t N = trace.node_indices.size() / std::max(trace.dimension, 1);
     const hsize_t dim = static_cast<hsize_t>(trace.dimension);

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "probes/probe_set.h"
+#include "replay/replay.h"
 #include "run/run_case.h"
 #include "scene/scene.h"
 #include "support.h"
@@ -46,8 +48,10 @@ std::vector<std::vector<double>> read_series(const std::filesystem::path& file,
   return rows;
 }
 
+// Runs a labelled case; `inspect` sees its output folder before it is removed.
 LabelledRun run_labelled(const std::string& case_name, const std::vector<std::string>& overrides,
-                         const std::string& label) {
+                         const std::string& label,
+                         const std::function<void(const std::filesystem::path&, const LabelledRun&)>& inspect = {}) {
   const std::filesystem::path out =
       std::filesystem::temp_directory_path() / ks_test::unique_name("kickscope-labelled-" + label);
   std::filesystem::remove_all(out);
@@ -77,6 +81,7 @@ LabelledRun run_labelled(const std::string& case_name, const std::vector<std::st
       run.energy_grew_10_percent = static_cast<long>(row[step]);
     if (!run.left_the_box && row[outside] > 0) run.left_the_box = static_cast<long>(row[step]);
   }
+  if (inspect) inspect(out, run);
   std::filesystem::remove_all(out);
   return run;
 }
@@ -111,8 +116,21 @@ TEST_CASE("flagged: observation 1, the old wave speed sqrt(K / rho) kicks a quie
           "[kick][labelled]") {
   // CFL 0.3 on sqrt(K / rho): 0.8 on the true tangent speed. The flow has nearly come to rest at 2.4 s
   // when the region at the foot of the left wall, sheared hard by the surge's impact, kicks.
-  const LabelledRun run =
-      run_labelled("dam_break", {"solver.wave_speed=initial_K", "solver.cfl=0.3", "end_time=3"}, "initial-K");
+  // The replay of the kick finds the step's CFL number on the true wave speed above 1 before the kick,
+  // and the tangent wave speed switched on from the same checkpoint removes it.
+  json traced, remedied;
+  const LabelledRun run = run_labelled(
+      "dam_break", {"solver.wave_speed=initial_K", "solver.cfl=0.3", "end_time=3"}, "initial-K",
+      [&](const std::filesystem::path& out, const LabelledRun& labelled) {
+        ks::ReplayRequest request;
+        request.run_dir = out;
+        for (std::size_t k = 0; k < labelled.events.size(); ++k)
+          if (labelled.events[k]["level"] == "kick" && !request.event) request.event = static_cast<int>(k);
+        REQUIRE(request.event);
+        traced = ks::replay(request);
+        request.overrides = {"solver.wave_speed=tangent"};
+        remedied = ks::replay(request);
+      });
   CHECK(run.summary["status"] == "blew-up");
   require_flagged_in_time(run);
   const json& kick = run.kicks.front();
@@ -121,6 +139,13 @@ TEST_CASE("flagged: observation 1, the old wave speed sqrt(K / rho) kicks a quie
   CHECK(kick["details"]["history"]["quiet"] == true);
   CHECK(kick["details"]["history"]["earlier_peak_grad_v"].get<double>() > 100.0);
   CHECK(kick["where"]["particle_count"].get<int>() > 10);
+  CHECK(traced["kick_reproduced"] == true);
+  const json& cfl = traced["trace"]["first_of_each"]["cfl"];
+  REQUIRE(cfl.is_object());
+  CHECK(cfl["step"].get<long>() < kick["step"].get<long>());
+  CHECK(remedied["first_kick"].is_null());
+  CHECK(remedied["status"] == "completed");
+  CHECK(remedied["trace"]["first_of_each"].empty());
 }
 
 TEST_CASE("flagged: kicks injected into still water, once fresh and once into a quiet, once deformed region",
