@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/scene_scales.h"
 #include "stepper/simulation.h"
 #include "stepper/stage_observer.h"
 
@@ -117,25 +118,6 @@ nlohmann::json index_json(const IVec<Dim>& index) {
   nlohmann::json out = nlohmann::json::array();
   for (int d = 0; d < Dim; ++d) out.push_back(index[d]);
   return out;
-}
-
-// Scales of a scene that make probe values comparable across cases.
-struct SceneScales {
-  double g = 9.81;           // |gravity|, m/s^2 (standard gravity when the scene has none)
-  double height = 0.0;       // H: the top of the highest body above the floor, m
-  double free_fall_speed;    // sqrt(2 g H), m/s: no particle can fall faster
-  double hydrostatic_scale;  // rho0 g H, Pa
-};
-
-inline SceneScales scene_scales(const Scene& scene) {
-  SceneScales s;
-  double g2 = 0.0;
-  for (double component : scene.gravity) g2 += component * component;
-  if (g2 > 0.0) s.g = std::sqrt(g2);
-  for (const BodySpec& body : scene.bodies) s.height = std::max(s.height, body.max.back());
-  s.free_fall_speed = std::sqrt(2.0 * s.g * s.height);
-  s.hydrostatic_scale = scene.materials.at(scene.bodies.front().material_index).density * s.g * s.height;
-  return s;
 }
 
 }  // namespace ks

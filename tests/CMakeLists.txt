@@ -14,6 +14,7 @@ add_executable(kickscope_tests
   test_kick_detection.cpp
   test_checkpoint.cpp
   test_replay.cpp
+  test_metrics.cpp
 )
 target_link_libraries(kickscope_tests PRIVATE kickscope_replay Catch2::Catch2)
 target_compile_definitions(kickscope_tests PRIVATE

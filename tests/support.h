@@ -3,6 +3,7 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <string>
 
 namespace ks_test {
@@ -12,6 +13,19 @@ namespace ks_test {
 inline std::string unique_name(const std::string& name) {
   return name + "-" + std::to_string(static_cast<long>(getpid()));
 }
+
+// A folder of its own under the system's temporary folder (unique_name), removed with its contents.
+struct TemporaryFolder {
+  std::filesystem::path path;
+  explicit TemporaryFolder(const std::string& name)
+      : path(std::filesystem::temp_directory_path() / unique_name(name)) {
+    std::filesystem::remove_all(path);
+    std::filesystem::create_directories(path);
+  }
+  ~TemporaryFolder() { std::filesystem::remove_all(path); }
+  TemporaryFolder(const TemporaryFolder&) = delete;
+  TemporaryFolder& operator=(const TemporaryFolder&) = delete;
+};
 
 inline std::string case_path(const std::string& name) {
   return std::string(KICKSCOPE_SOURCE_DIR) + "/cases/" + name + ".json";

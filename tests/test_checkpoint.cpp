@@ -25,15 +25,7 @@ namespace {
 using ks_test::case_path;
 namespace fs = std::filesystem;
 
-struct TemporaryFolder {
-  fs::path path;
-  explicit TemporaryFolder(const std::string& name)
-      : path(fs::temp_directory_path() / ks_test::unique_name(name)) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TemporaryFolder() { fs::remove_all(path); }
-};
+using ks_test::TemporaryFolder;
 
 ks::Checkpoint<2> checkpoint_of(const ks::Simulation<2>& sim) {
   return {sim.particles(),

@@ -1,14 +1,16 @@
 // Column oscillation: a water column as wide as the domain, released stress-free under gravity, rings about
 // hydrostatic equilibrium with the quarter-wave period T = 4 H / c, c = sqrt(gamma K / rho0)
-// (cases/column_oscillation.json). The period is read from the floor pressure.
+// (cases/column_oscillation.json). The period is read from the floor pressure, through the functions the
+// run's oscillation_period metric uses (analysis/oscillation_period.h).
 #include <omp.h>
 
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <numeric>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "analysis/oscillation_period.h"
 #include "scene/scene.h"
 #include "stepper/simulation.h"
 #include "support.h"
@@ -18,50 +20,24 @@ namespace {
 using ks_test::case_path;
 using ks_test::SingleThread;
 
-struct Signal {
-  std::vector<double> time, value;  // s, Pa
-};
-
-// The mean period of a signal from its upward crossings of its own mean, each located by linear
-// interpolation between the samples around it: (last crossing - first) / (crossings - 1).
-double mean_crossing_period(const Signal& signal) {
-  const std::vector<double>& v = signal.value;
-  const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-  std::vector<double> crossings;
-  for (std::size_t k = 1; k < v.size(); ++k) {
-    if (v[k - 1] < mean && v[k] >= mean) {
-      const double fraction = (mean - v[k - 1]) / (v[k] - v[k - 1]);
-      crossings.push_back(signal.time[k - 1] + fraction * (signal.time[k] - signal.time[k - 1]));
-    }
-  }
-  REQUIRE(crossings.size() >= 3);  // at least two whole periods to average
-  return (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
+// The period, or a test failure when the signal holds less than two whole periods.
+double period_of(const ks::TimeSignal& signal) {
+  const std::optional<double> period = ks::mean_crossing_period(signal);
+  REQUIRE(period.has_value());
+  return *period;
 }
 
-// The floor pressure of an MPM run: the mean pressure of the particles of the bottom row (chosen by id at the
-// start; they move by a tiny fraction of their spacing), after every step.
-Signal mpm_floor_pressure(const ks::Scene& scene) {
+// The floor pressure of an MPM run (analysis/oscillation_period.h), after every step.
+ks::TimeSignal mpm_floor_pressure(const ks::Scene& scene) {
   ks::Simulation<2> sim(scene);
-  const double spacing = scene.cell_size / scene.bodies.front().particles_per_cell;
-  std::vector<bool> bottom_row(sim.particles().size());
-  for (std::size_t p = 0; p < bottom_row.size(); ++p)
-    bottom_row[sim.particles().id[p]] = sim.particles().position[p][1] < spacing;
-
-  Signal floor;
+  ks::FloorPressure<2> floor(sim);
   while (!sim.reached_end_time()) {
     sim.step();
     if (!sim.measures().blow_up_reason.empty())
       FAIL("blew up at step " << sim.clock().step << ": " << sim.measures().blow_up_reason);
-    const std::vector<double> pressure = sim.particle_pressures();
-    double sum = 0.0;
-    int count = 0;
-    for (std::size_t p = 0; p < pressure.size(); ++p) {
-      if (bottom_row[sim.particles().id[p]]) sum += pressure[p], ++count;
-    }
-    floor.time.push_back(sim.clock().time);
-    floor.value.push_back(sum / count);
+    floor.sample(sim);
   }
-  return floor;
+  return floor.signal();
 }
 
 struct Column {
@@ -72,10 +48,6 @@ Column column_of(const ks::Scene& scene) {
   const ks::MaterialSpec& water = scene.materials.at(scene.bodies.front().material_index);
   const ks::BodySpec& body = scene.bodies.front();
   return {body.max[1] - body.min[1], water.density, water.K, water.gamma, std::abs(scene.gravity[1])};
-}
-
-double quarter_wave_period(const Column& column) {
-  return 4.0 * column.height / std::sqrt(column.gamma * column.K / column.rho0);
 }
 
 // The continuum answer for the same released column, from a converged 1D Lagrangian finite-difference solve
@@ -92,7 +64,7 @@ double continuum_period(const Column& column, double end_time) {
   const double dt = 0.3 * dY / std::sqrt(column.gamma * column.K / column.rho0);
   auto pressure = [&](double J) { return column.K * (std::pow(J, -column.gamma) - 1.0); };
   std::vector<double> J(cells, 1.0), velocity(cells + 1, 0.0), P(cells);  // J per cell, velocity per node
-  Signal floor;
+  ks::TimeSignal floor;
   for (double t = 0.0; t < end_time; t += dt) {
     for (int i = 0; i < cells; ++i) P[i] = pressure(J[i]);
     for (int i = 1; i <= cells; ++i) {  // node 0 is the floor; node `cells` the free top, half a cell of mass
@@ -104,7 +76,7 @@ double continuum_period(const Column& column, double end_time) {
     floor.time.push_back(t + dt);
     floor.value.push_back(pressure(J[0]));
   }
-  return mean_crossing_period(floor);
+  return period_of(floor);
 }
 
 struct PeriodMeasurement {
@@ -116,7 +88,7 @@ struct PeriodMeasurement {
 PeriodMeasurement measure_period(const std::vector<std::string>& overrides) {
   const ks::Scene scene = ks::load_scene(case_path("column_oscillation"), overrides);
   const Column column = column_of(scene);
-  return {mean_crossing_period(mpm_floor_pressure(scene)), quarter_wave_period(column),
+  return {period_of(mpm_floor_pressure(scene)), ks::quarter_wave_period(scene),
           continuum_period(column, scene.end_time)};
 }
 

@@ -17,6 +17,7 @@
 #include "io/series_csv.h"
 #include "io/summary.h"
 #include "probes/probe_set.h"
+#include "run/run_metrics.h"
 #include "stepper/simulation.h"
 
 namespace ks {
@@ -171,17 +172,6 @@ void write_frame(FrameWriter& frames, const Simulation<Dim>& sim) {
                 {"pressure", 1, pressure.data()}});
 }
 
-// Extremes over the whole run, for the summary's metrics.
-struct RunExtremes {
-  double min_J = 1.0, max_J = 1.0, max_speed = 0.0, max_effective_cfl = 0.0;
-  void add(const StateMeasures& m, double cfl) {
-    min_J = std::min(min_J, m.min_J);
-    max_J = std::max(max_J, m.max_J);
-    max_speed = std::max(max_speed, m.max_speed);
-    max_effective_cfl = std::max(max_effective_cfl, cfl);
-  }
-};
-
 class ProgressLine {
  public:
   explicit ProgressLine(bool enabled) : enabled_(enabled) {}
@@ -235,8 +225,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   // A resumed run's frames go to a file of their own (the first run's stay as they were).
   const std::string frame_stem = resumed_at ? fmt::format("frames-resumed-{:09d}", *resumed_at) : "frames";
   FrameWriter frames(options.out_dir, Dim, frame_stem);
-  RunExtremes extremes;
-  extremes.add(sim.measures(), 0.0);
+  RunMetrics<Dim> metrics(scene, sim, initial_energy);
   if (!continued) {
     series_row(sim, probes.get(), row);
     series.row(row, hash_hex(sim.state_hash()));
@@ -256,7 +245,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
   const RunPolicy policy = scene.probes.policy;
   while (!sim.reached_end_time() && (options.end_step < 0 || sim.clock().step < options.end_step)) {
     sim.step();
-    extremes.add(sim.measures(), sim.effective_cfl());
+    metrics.after_step(sim);
     const StateMeasures& measures = sim.measures();
     // Under "continue" only an unusable state ends the run; J <= 0 alone is a finding like a kick.
     const bool blew_up =
@@ -319,10 +308,6 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
         {"dissipated_energy", sim.dissipated_energy()},
         {"initial_total_energy", initial_energy},
         {"energy_budget_residual", m.total_energy() + sim.dissipated_energy() - initial_energy},
-        {"min_J", extremes.min_J},
-        {"max_J", extremes.max_J},
-        {"max_speed", extremes.max_speed},
-        {"max_effective_cfl", extremes.max_effective_cfl},
         {"last_dt", sim.clock().last_dt}}},
       {"outputs",
        {{"series", "series.csv"},
@@ -331,6 +316,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
         {"frames", frame_interval > 0.0 ? frame_stem + ".xdmf" : ""},
         {"frames_written", frames.frames_written()}}},
       {"version", KICKSCOPE_VERSION}};
+  summary["metrics"].update(metrics.json(scene));
   if (!reason.empty()) summary["reason"] = reason;
   if (resumed_at)
     summary["resumed_from"] = {{"checkpoint", options.resume_from.string()}, {"step", *resumed_at}};
@@ -409,6 +395,24 @@ std::string format_summary(const nlohmann::json& s, const std::filesystem::path&
   text += fmt::format("  extremes    J in [{:.4f}, {:.4f}], max speed {:.3f} m/s, max effective CFL {:.3f}\n",
                       m["min_J"].get<double>(), m["max_J"].get<double>(), m["max_speed"].get<double>(),
                       m["max_effective_cfl"].get<double>());
+  auto number_or_dash = [](const nlohmann::json& value) {
+    return value.is_null() ? std::string("-") : fmt::format("{:.3g}", value.get<double>());
+  };
+  text += fmt::format(
+      "  metrics     survived {:.4g} s, energy budget error {}, late hydrostatic error {}, late checkerboard "
+      "{}, peak memory {}\n",
+      m["time_survived"].get<double>(), number_or_dash(m["energy_budget_error"]),
+      number_or_dash(m["hydrostatic_error_late"]), number_or_dash(m["checkerboard_index_late"]),
+      si(m["peak_memory_bytes"].get<double>(), "B"));
+  if (m.contains("oscillation_period_error"))
+    text +=
+        fmt::format("  reference   oscillation period {} s against 4 H / c = {:.4g} s: error {}\n",
+                    number_or_dash(m["oscillation_period"]), m["oscillation_period_reference"].get<double>(),
+                    number_or_dash(m["oscillation_period_error"]));
+  if (m.contains("surge_front_error"))
+    text += fmt::format(
+        "  reference   surge front against Martin & Moyce: RMS error {} a over {} of their points\n",
+        number_or_dash(m["surge_front_error"]), m["surge_front_points"].get<int>());
   const nlohmann::json& kick = s["first_kick"];
   if (s["scene"]["probes"]["enabled"].get<bool>()) {
     std::string counts;

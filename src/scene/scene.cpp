@@ -33,6 +33,7 @@ constexpr std::array kStabilizationNames{"none", "cell_J", "pressure_smoothing"}
 constexpr std::array kWaveSpeedNames{"initial_K", "tangent"};
 constexpr std::array kInitialStateNames{"stress_free", "hydrostatic"};
 constexpr std::array kRunPolicyNames{"continue", "stop_at_kick", "stop_at_blow_up"};
+constexpr std::array kReferenceNames{"none", "column_oscillation", "martin_moyce"};
 
 using Names = std::span<const char* const>;
 Names names(EosKind) {
@@ -61,6 +62,9 @@ Names names(InitialState) {
 }
 Names names(RunPolicy) {
   return kRunPolicyNames;
+}
+Names names(ReferenceKind) {
+  return kReferenceNames;
 }
 
 template <class E>
@@ -332,6 +336,20 @@ struct BodyList {
   }
 };
 
+// Martin & Moyce's data hold for a column of width a and height 2a standing on the floor against the
+// wall x = 0 (analysis/surge_front.h measures the front from there).
+void check_martin_moyce_geometry(const Scene& scene, const std::string& path) {
+  const BodySpec& column = scene.bodies.front();
+  const double width = column.max[0] - column.min[0], height = column.max.back() - column.min.back();
+  const bool against_wall = column.min[0] == 0.0 && column.min.back() == 0.0;
+  require(
+      against_wall && std::abs(height - 2.0 * width) <= 1e-9 * height, path,
+      "\"martin_moyce\" only for bodies[0] of width a and height 2a with min at 0 (against the wall x = 0 "
+      "and on the floor)",
+      fmt::format("\"martin_moyce\" with bodies[0] from {} to {}", json(column.min).dump(),
+                  json(column.max).dump()));
+}
+
 SolverSpec read_solver(ObjectReader in) {
   SolverSpec solver;
   in.optional("kernel", solver.kernel, OneOf<KernelKind>{});
@@ -456,6 +474,9 @@ Scene read_scene(json& document, const std::string& default_name) {
   in.required("bodies", scene.bodies, BodyList{scene});
   scene.solver = read_solver(in.section("solver", Presence::optional));
   in.required("end_time", scene.end_time, kPositive);
+  in.optional("reference", scene.reference, OneOf<ReferenceKind>{});
+  if (scene.reference == ReferenceKind::martin_moyce)
+    check_martin_moyce_geometry(scene, in.path_of("reference"));
   scene.output = read_output(in.section("output", Presence::optional));
   scene.probes = read_probes(in.section("probes", Presence::optional));
   in.refuse_unknown_keys();
@@ -552,6 +573,9 @@ const char* to_string(InitialState value) {
   return name_of(value);
 }
 const char* to_string(RunPolicy value) {
+  return name_of(value);
+}
+const char* to_string(ReferenceKind value) {
   return name_of(value);
 }
 

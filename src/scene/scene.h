@@ -18,6 +18,10 @@ enum class StabilizationKind { none, cell_J, pressure_smoothing };
 enum class WaveSpeedKind { initial_K, tangent };
 enum class InitialState { stress_free, hydrostatic };
 enum class RunPolicy { continue_run, stop_at_kick, stop_at_blow_up };
+// The analytic or experimental answer a case is measured against (the run's reference metrics):
+// column_oscillation: the quarter-wave period 4 H / c of a released column; martin_moyce: Martin &
+// Moyce's (1952) surge front for a column of width a and height 2a against the wall x = 0.
+enum class ReferenceKind { none, column_oscillation, martin_moyce };
 
 struct MaterialSpec {
   std::string name;
@@ -53,8 +57,8 @@ struct SolverSpec {
 };
 
 struct OutputSpec {
-  double frame_interval = 0.1;  // s of simulated time between HDF5 particle frames; 0 = none
-  int series_interval = 1;      // steps between rows of the per-step series
+  double frame_interval = 0.1;     // s of simulated time between HDF5 particle frames; 0 = none
+  int series_interval = 1;         // steps between rows of the per-step series
   int checkpoint_interval = 1000;  // steps between rolling HDF5 checkpoints; 0 = none
   int checkpoints_kept = 5;        // the ring's size (checkpoints pinned by a kick are kept besides)
 };
@@ -126,6 +130,7 @@ struct Scene {
   std::vector<BodySpec> bodies;
   SolverSpec solver;
   double end_time = 1.0;  // s
+  ReferenceKind reference = ReferenceKind::none;
   OutputSpec output;
   ProbesSpec probes;
   nlohmann::json resolved;  // the scene as JSON with every default filled in
@@ -146,5 +151,6 @@ const char* to_string(StabilizationKind);
 const char* to_string(WaveSpeedKind);
 const char* to_string(InitialState);
 const char* to_string(RunPolicy);
+const char* to_string(ReferenceKind);
 
 }  // namespace ks
