@@ -20,6 +20,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# MPI is used by `kickscope sweep --mpi` only; kickscope runs without mpirun otherwise.
+find_package(MPI REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
@@ -38,6 +40,7 @@ endif()
 add_subdirectory(src)
 add_subdirectory(probes)
 add_subdirectory(replay)
+add_subdirectory(reports/sweep)
 add_subdirectory(bench)
 
 include(CTest)

@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages kickscope builds with, if any is missing. Needs root (or sudo).
 set -euo pipefail
 packages=(g++ cmake make pkg-config libeigen3-dev libhdf5-dev libfmt-dev nlohmann-json3-dev
-          catch2 libcli11-dev libxxhash-dev)
+          catch2 libcli11-dev libxxhash-dev libopenmpi-dev openmpi-bin)
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")

@@ -1,5 +1,5 @@
 // kickscope: find, replay and fix the kinematic anomaly of MPM. Exit codes: 0 run finished (whatever
-// the physics did), 2 bad input, 1 anything else (ARCHITECTURE.md).
+// the physics did; a sweep: every run did), 2 bad input, 1 anything else (ARCHITECTURE.md).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -8,6 +8,7 @@
 
 #include "core/errors.h"
 #include "replay/replay.h"
+#include "reports/sweep/sweep.h"
 #include "run/run_case.h"
 
 namespace {
@@ -70,6 +71,19 @@ int main(int argc, char** argv) {
   replay->add_option("--set", replay_overrides, "a what-if: change the variant from the checkpoint on");
   replay->add_option("--threads", replay_threads, "OpenMP threads")->check(CLI::Range(1, 256));
 
+  std::string matrix_file, sweep_out;
+  int jobs = 1, sweep_threads = 1;
+  bool mpi = false;
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "run every variant of a sweep matrix as its own kickscope run; resumable; DIR/sweep.json");
+  sweep->add_option("matrix", matrix_file, "sweep matrix (cases/sweeps/*.json)")->required();
+  sweep->add_option("--out", sweep_out, "output folder")->required();
+  auto* jobs_option =
+      sweep->add_option("--jobs", jobs, "runs at a time on this machine")->check(CLI::Range(1, 4096));
+  sweep->add_option("--threads", sweep_threads, "OpenMP threads of each run")->check(CLI::Range(1, 256));
+  sweep->add_flag("--mpi", mpi, "under mpirun: rank 0 hands the runs to the other ranks one at a time")
+      ->excludes(jobs_option);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -107,6 +121,15 @@ int main(int argc, char** argv) {
                   report["status"].get<std::string>().c_str(), replay_dir.c_str(),
                   report["outputs"]["folder"].get<std::string>().c_str());
       return 0;
+    });
+  }
+  if (sweep->parsed()) {
+    return exit_code_of([&] {
+      // Every run's scene is validated before anything is written (exit 2 on a bad value).
+      const ks::SweepMatrix matrix = ks::load_sweep_matrix(matrix_file);
+      const ks::SweepOptions options{sweep_out, jobs, sweep_threads,
+                                     static_cast<bool>(isatty(fileno(stderr)))};
+      return mpi ? ks::run_sweep_mpi(matrix, options) : ks::run_sweep(matrix, options);
     });
   }
   if (resume.empty() && (case_file.empty() || out_dir.empty())) {

@@ -1,0 +1,27 @@
+#pragma once
+// A sweep's one-line progress on stderr, redrawn at most twice a second, for terminals only.
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+namespace ks {
+
+class SweepProgressLine {
+ public:
+  explicit SweepProgressLine(bool enabled) : enabled_(enabled) {}
+  void show(const std::string& text, bool now = false) {
+    const auto clock = std::chrono::steady_clock::now();
+    if (!enabled_ || (!now && clock - last_ < std::chrono::milliseconds(500))) return;
+    last_ = clock;
+    std::fprintf(stderr, "\r\033[K%s", text.c_str());
+  }
+  void finish() {
+    if (enabled_) std::fprintf(stderr, "\r\033[K");
+  }
+
+ private:
+  bool enabled_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+}  // namespace ks
