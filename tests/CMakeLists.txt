@@ -15,10 +15,12 @@ add_executable(kickscope_tests
   test_checkpoint.cpp
   test_replay.cpp
   test_metrics.cpp
+  test_sweep.cpp
 )
-target_link_libraries(kickscope_tests PRIVATE kickscope_replay Catch2::Catch2)
+target_link_libraries(kickscope_tests PRIVATE kickscope_replay kickscope_sweep Catch2::Catch2)
 target_compile_definitions(kickscope_tests PRIVATE
-  KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KICKSCOPE_BINARY="$<TARGET_FILE:kickscope>")
+  KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KICKSCOPE_BINARY="$<TARGET_FILE:kickscope>"
+  KICKSCOPE_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 add_dependencies(kickscope_tests kickscope)
 # Tests run side by side (ctest -j): threads that spin while waiting would steal each other's cores.
 catch_discover_tests(kickscope_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <string>
 
+#include "support.h"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -42,23 +44,8 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-std::string read_text(const fs::path& file) {
-  std::ifstream stream(file);
-  return {std::istreambuf_iterator<char>(stream), std::istreambuf_iterator<char>()};
-}
-
-// `text` as one word for /bin/sh: in single quotes, a quote inside written as '\''.
-std::string shell_quoted(const std::string& text) {
-  std::string quoted = "'";
-  for (const char c : text) {
-    if (c == '\'')
-      quoted += "'\\''";
-    else
-      quoted += c;
-  }
-  quoted += '\'';
-  return quoted;
-}
+using ks_test::read_text;
+using ks_test::shell_quoted;
 
 // Runs `kickscope run CASE --out OUT ARGS` through the shell; the console output goes to a file beside
 // (not inside) the output folder, so that the folder's existence afterwards is the program's doing.
