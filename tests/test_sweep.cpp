@@ -165,7 +165,9 @@ TEST_CASE("a sweep on two jobs runs every combination as kickscope run would, an
   const std::string kept = read_text(out / run0["summary"].get<std::string>());
   const CommandResult second = sweep(file, out, "--jobs 2");
   REQUIRE(second.exit_code == 0);
-  CHECK(count_reused(read_json(out / "sweep.json")) == 4);
+  const json reused = read_json(out / "sweep.json");
+  CHECK(count_reused(reused) == 4);
+  CHECK(reused["runs"][0]["wall_seconds"] == run0["wall_seconds"]);  // what the first sweep measured
   CHECK(read_text(out / run0["summary"].get<std::string>()) == kept);
 
   // A run that crashed (summary cut short) and one whose scene changed since (another key) run again.

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <fstream>
+#include <map>
 
 #include "core/errors.h"
 #include "io/summary.h"
@@ -37,6 +38,13 @@ SweepIndex::SweepIndex(const SweepMatrix& matrix, const std::filesystem::path& o
   std::error_code error;
   std::filesystem::create_directories(out_dir_ / "runs", error);
   if (error) throw IoError("cannot create " + (out_dir_ / "runs").string() + ": " + error.message());
+  // A reused run keeps what the earlier sweep recorded of its process (exit code, wall time).
+  std::ifstream earlier_file(out_dir_ / "sweep.json");
+  const json earlier = earlier_file ? json::parse(earlier_file, nullptr, false) : json();
+  std::map<std::string, json> earlier_runs;
+  if (earlier.is_object() && earlier.contains("runs") && earlier["runs"].is_array())
+    for (const json& entry : earlier["runs"])
+      if (entry.contains("name") && entry["name"].is_string()) earlier_runs[entry["name"]] = entry;
   for (std::size_t r = 0; r < matrix.runs.size(); ++r) {
     const SweepRun& run = matrix.runs[r];
     const std::string summary = "runs/" + run.name + "/summary.json";
@@ -51,10 +59,15 @@ SweepIndex::SweepIndex(const SweepMatrix& matrix, const std::filesystem::path& o
                   {"exit_code", json()},
                   {"signal", json()},
                   {"wall_seconds", json()}};
-    if (status.empty())
+    if (status.empty()) {
       to_run_.push_back(r);
-    else
+    } else {
       ++reused_;
+      const auto before = earlier_runs.find(run.name);
+      if (before != earlier_runs.end() && before->second.value("key", "") == run.key)
+        for (const char* field : {"exit_code", "signal", "wall_seconds"})
+          if (before->second.contains(field)) entry[field] = before->second[field];
+    }
     runs_.push_back(std::move(entry));
   }
 }
