@@ -85,6 +85,36 @@ std::string refusal_path(const json& matrix) {
   return "(accepted)";
 }
 
+// `BINARY sweep MATRIX --out OUT --jobs 1` in the background, its stdout to /dev/null.
+pid_t start_sweep(const std::string& binary, const fs::path& matrix, const fs::path& out) {
+  const std::vector<std::string> args = {binary,   "sweep", matrix.string(), "--out", out.string(),
+                                         "--jobs", "1"};
+  std::vector<char*> argv;
+  for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  const int error = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  REQUIRE(error == 0);
+  return pid;
+}
+
+std::size_t finished_runs(const fs::path& out) {
+  std::size_t n = 0;
+  if (fs::exists(out / "runs"))
+    for (const auto& run : fs::directory_iterator(out / "runs")) n += fs::exists(run.path() / "summary.json");
+  return n;
+}
+
+void wait_for_a_finished_run(const fs::path& out) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (finished_runs(out) == 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
+
 }  // namespace
 
 TEST_CASE("a bad sweep matrix is refused with the JSON path of the bad field", "[sweep]") {
@@ -195,34 +225,14 @@ TEST_CASE("a sweep killed while runs are going is finished by its rerun, which r
   json matrix = small_matrix(0.15);
   matrix.erase("exclude");  // four runs, one at a time
   const fs::path file = write_matrix(folder.path, matrix), out = folder.path / "out";
-  const std::vector<std::string> args = {KICKSCOPE_BINARY, "sweep", file.string(), "--out", out.string(),
-                                         "--jobs",         "1"};
-  std::vector<char*> argv;
-  for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
-  REQUIRE(posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ) == 0);
-  posix_spawn_file_actions_destroy(&actions);
-
-  auto finished_runs = [&] {
-    std::size_t n = 0;
-    if (fs::exists(out / "runs"))
-      for (const auto& run : fs::directory_iterator(out / "runs"))
-        n += fs::exists(run.path() / "summary.json");
-    return n;
-  };
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (finished_runs() == 0 && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const pid_t pid = start_sweep(KICKSCOPE_BINARY, file, out);
+  wait_for_a_finished_run(out);
   REQUIRE(kill(pid, SIGKILL) == 0);
   int status = 0;
   waitpid(pid, &status, 0);
   // The run that was going dies with the sweep: a second later it still has no summary (a run takes ~0.6 s).
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  const std::size_t before = finished_runs();
+  const std::size_t before = finished_runs(out);
   INFO(before << " run(s) finished before the kill");
   REQUIRE(before >= 1);
   REQUIRE(before < 4);
@@ -233,6 +243,25 @@ TEST_CASE("a sweep killed while runs are going is finished by its rerun, which r
   const json index = read_json(out / "sweep.json");
   CHECK(count_reused(index) == before);
   CHECK(index["counts"]["completed"] == 4);
+}
+
+TEST_CASE("a sweep goes on with its own binary when kickscope is rebuilt under it", "[sweep]") {
+  TemporaryFolder folder("kickscope-sweep-rebuilt");
+  json matrix = small_matrix(0.15);
+  matrix.erase("exclude");
+  const fs::path file = write_matrix(folder.path, matrix), out = folder.path / "out";
+  const fs::path binary = folder.path / "kickscope";
+  fs::copy_file(KICKSCOPE_BINARY, binary);
+  const pid_t pid = start_sweep(binary.string(), file, out);
+  wait_for_a_finished_run(out);
+  // What a rebuild does: a new file takes the binary's name (the running one is kept only by its inode).
+  fs::copy_file(KICKSCOPE_BINARY, folder.path / "rebuilt");
+  fs::rename(folder.path / "rebuilt", binary);
+  int status = 0;
+  REQUIRE(waitpid(pid, &status, 0) == pid);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(read_json(out / "sweep.json")["counts"]["completed"] == 4);
 }
 
 TEST_CASE("the same sweep under MPI with 2 ranks writes the same index and runs", "[sweep][mpi]") {

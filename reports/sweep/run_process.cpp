@@ -22,6 +22,8 @@ RunProcess::RunProcess(const SweepMatrix& matrix, const SweepRun& run, const std
   std::filesystem::create_directories(run_dir, error);
   if (error) throw IoError("cannot create " + run_dir.string() + ": " + error.message());
   const std::string log = (run_dir / "console.log").string();
+  // The child execs /proc/self/exe, the very binary the sweep runs: a kickscope rebuilt while the sweep
+  // goes on (its path then names another file) neither breaks nor mixes the sweep's runs.
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   std::vector<std::string> args = {self,
                                    "run",
@@ -46,7 +48,10 @@ RunProcess::RunProcess(const SweepMatrix& matrix, const SweepRun& run, const std
     if (fd < 0 || dup2(fd, STDOUT_FILENO) < 0 || dup2(fd, STDERR_FILENO) < 0) _exit(127);
     const int null_input = open("/dev/null", O_RDONLY);
     if (null_input >= 0) dup2(null_input, STDIN_FILENO);
-    execv(argv[0], argv.data());
+    execv("/proc/self/exe", argv.data());
+    constexpr char kCannotStart[] =
+        "kickscope sweep: cannot start kickscope run (exec /proc/self/exe failed)\n";
+    [[maybe_unused]] const ssize_t written = write(STDERR_FILENO, kCannotStart, sizeof kCannotStart - 1);
     _exit(127);
   }
 }
