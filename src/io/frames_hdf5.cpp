@@ -3,6 +3,7 @@
 #include <H5Cpp.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 #include <numeric>
@@ -171,6 +172,51 @@ void FrameWriter::write_xdmf() const {
   if (error) {
     throw IoError(fmt::format("{}: cannot replace frame index: {}", xdmf_path_.string(), error.message()));
   }
+}
+
+FrameReader::FrameReader(const std::filesystem::path& h5_file) : path_(h5_file) {
+  if (!std::filesystem::exists(h5_file)) throw IoError(fmt::format("{}: no frame file", h5_file.string()));
+  try {
+    file_ = std::make_unique<H5::H5File>(h5_file.string(), H5F_ACC_RDONLY);
+    file_->openAttribute("dimension").read(H5::PredType::NATIVE_INT, &dimension_);
+    const H5::Group frames = file_->openGroup("frames");
+    for (hsize_t i = 0; i < frames.getNumObjs(); ++i) steps_.push_back(std::stoll(frames.getObjnameByIdx(i)));
+  } catch (const H5::Exception& e) {
+    throw IoError(fmt::format("{}: cannot read frame file: {}", h5_file.string(), e.getDetailMsg()));
+  }
+  std::sort(steps_.begin(), steps_.end());
+}
+
+FrameReader::~FrameReader() = default;
+
+Frame FrameReader::read(std::int64_t step) const {
+  Frame frame;
+  frame.step = step;
+  const std::string name = fmt::format("frames/{:09d}", step);
+  try {
+    const H5::Group group = file_->openGroup(name);
+    group.openAttribute("time").read(H5::PredType::NATIVE_DOUBLE, &frame.time);
+    for (hsize_t i = 0; i < group.getNumObjs(); ++i) {
+      const std::string field = group.getObjnameByIdx(i);
+      const H5::DataSet dataset = group.openDataSet(field);
+      const H5::DataSpace space = dataset.getSpace();
+      hsize_t dims[2] = {0, 1};
+      space.getSimpleExtentDims(dims);
+      frame.count = dims[0];
+      const std::size_t values = static_cast<std::size_t>(space.getSimpleExtentNpoints());
+      if (field == "id") {
+        frame.id.resize(values);
+        if (values > 0) dataset.read(frame.id.data(), H5::PredType::NATIVE_UINT32);
+        continue;
+      }
+      std::vector<double>& data = field == "position" ? frame.position : frame.fields[field];
+      data.resize(values);
+      if (values > 0) dataset.read(data.data(), H5::PredType::NATIVE_DOUBLE);
+    }
+  } catch (const H5::Exception& e) {
+    throw IoError(fmt::format("{}: cannot read {}: {}", path_.string(), name, e.getDetailMsg()));
+  }
+  return frame;
 }
 
 }  // namespace ks

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -49,6 +50,34 @@ class FrameWriter {
   std::unique_ptr<H5::H5File> file_;
   std::string xdmf_grids_;  // the <Grid> element of every frame written, in order
   std::size_t frames_written_ = 0;
+};
+
+// One frame read back: positions (count x dimension doubles, particle-major) and every other floating-point
+// field by name (count x its components).
+struct Frame {
+  std::int64_t step = 0;
+  double time = 0.0;
+  std::size_t count = 0;
+  std::vector<double> position;
+  std::vector<std::uint32_t> id;
+  std::map<std::string, std::vector<double>> fields;
+};
+
+// Reads the frames a FrameWriter wrote (reports/, tests). Throws IoError naming the file.
+class FrameReader {
+ public:
+  explicit FrameReader(const std::filesystem::path& h5_file);
+  ~FrameReader();
+  int dimension() const { return dimension_; }
+  // The frames' steps, ascending.
+  const std::vector<std::int64_t>& steps() const { return steps_; }
+  Frame read(std::int64_t step) const;
+
+ private:
+  std::filesystem::path path_;
+  std::unique_ptr<H5::H5File> file_;
+  int dimension_ = 0;
+  std::vector<std::int64_t> steps_;
 };
 
 }  // namespace ks

@@ -168,7 +168,8 @@ void write_frame(FrameWriter& frames, const Simulation<Dim>& sim) {
                particles.id.data(),
                {{"velocity", Dim, particles.velocity.front().data()},
                 {"J", 1, particles.J.data()},
-                {"pressure", 1, pressure.data()}});
+                {"pressure", 1, pressure.data()},
+                {"mass", 1, particles.mass.data()}});
 }
 
 // Extremes over the whole run, for the summary's metrics.
@@ -264,7 +265,8 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
     const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes && probes->kicked();
     if (probes) events.write_new(probes->log(), options.progress);
     checkpoints.after_step(sim, scene.resolved, probes.get());
-    if (probes && probes->kicks() > kicks_seen) {
+    const bool kick_found = probes && probes->kicks() > kicks_seen;
+    if (kick_found) {
       kicks_seen = probes->kicks();
       checkpoints.pin_newest();
     }
@@ -273,10 +275,12 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
       series_row(sim, probes.get(), row);
       series.row(row, hash_hex(sim.state_hash()));
     }
-    if (frame_interval > 0.0 &&
-        (sim.clock().time >= next_frame_time * (1.0 - 1e-12) || blew_up || stop_for_kick)) {
+    // A frame at every kick's step too, for the kick pictures of `kickscope render` (it only reads the state).
+    if (kick_found || (frame_interval > 0.0 && (sim.clock().time >= next_frame_time * (1.0 - 1e-12) ||
+                                                blew_up || stop_for_kick))) {
       write_frame(frames, sim);
-      while (next_frame_time <= sim.clock().time * (1.0 + 1e-12)) next_frame_time += frame_interval;
+      while (frame_interval > 0.0 && next_frame_time <= sim.clock().time * (1.0 + 1e-12))
+        next_frame_time += frame_interval;
     }
     if (blew_up) {
       status = "blew-up";
@@ -328,7 +332,7 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
        {{"series", "series.csv"},
         {"events", "events.jsonl"},
         {"checkpoints", checkpoints.summary()},
-        {"frames", frame_interval > 0.0 ? frame_stem + ".xdmf" : ""},
+        {"frames", frames.frames_written() > 0 ? frame_stem + ".xdmf" : ""},
         {"frames_written", frames.frames_written()}}},
       {"version", KICKSCOPE_VERSION}};
   if (!reason.empty()) summary["reason"] = reason;
@@ -378,22 +382,29 @@ RunOutcome run_case(const Scene& scene, const RunOptions& options) {
   return {scene.dimension == 3 ? run_dimension<3>(scene, options) : run_dimension<2>(scene, options)};
 }
 
+std::string describe_solver(const nlohmann::json& scene) {
+  const nlohmann::json& solver = scene["solver"];
+  return fmt::format("{} / {} / {} / deformation {} / stabilization {} / dt {} ({} wave speed)",
+                     solver["kernel"].get<std::string>(), solver["transfer"].get<std::string>(),
+                     solver["scheme"].get<std::string>(), solver["deformation"].get<std::string>(),
+                     solver["stabilization"].get<std::string>(), solver["dt"].dump(),
+                     solver["wave_speed"].get<std::string>());
+}
+
+std::string describe_material(const nlohmann::json& scene) {
+  const nlohmann::json& material = scene["materials"].begin().value();
+  return fmt::format("{} EOS, K = {}, viscosity {} Pa s", material["eos"].get<std::string>(),
+                     si(material["K"].get<double>(), "Pa"), material["viscosity"].get<double>());
+}
+
 std::string format_summary(const nlohmann::json& s, const std::filesystem::path& out_dir) {
   const nlohmann::json& scene = s["scene"];
-  const nlohmann::json& solver = scene["solver"];
-  const nlohmann::json& material = scene["materials"].begin().value();
   const nlohmann::json& m = s["metrics"];
   std::string text;
   text += fmt::format("kickscope run  {}  ({}D, {} particles)\n", s["scene"]["name"].get<std::string>(),
                       scene["domain"]["size"].size(), s["particles"].get<long long>());
-  text +=
-      fmt::format("  variant     {} / {} / {} / deformation {} / stabilization {} / dt {} ({} wave speed)\n",
-                  solver["kernel"].get<std::string>(), solver["transfer"].get<std::string>(),
-                  solver["scheme"].get<std::string>(), solver["deformation"].get<std::string>(),
-                  solver["stabilization"].get<std::string>(), solver["dt"].dump(),
-                  solver["wave_speed"].get<std::string>());
-  text += fmt::format("  material    {} EOS, K = {}, viscosity {} Pa s\n", material["eos"].get<std::string>(),
-                      si(material["K"].get<double>(), "Pa"), material["viscosity"].get<double>());
+  text += "  variant     " + describe_solver(scene) + "\n";
+  text += "  material    " + describe_material(scene) + "\n";
   text += fmt::format("  status      {} at t = {:.4g} s after {} steps{}\n", s["status"].get<std::string>(),
                       s["time"].get<double>(), s["steps"].get<long long>(),
                       s.contains("reason") ? ": " + s["reason"].get<std::string>() : "");
