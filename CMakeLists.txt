@@ -38,6 +38,7 @@ endif()
 add_subdirectory(src)
 add_subdirectory(probes)
 add_subdirectory(replay)
+add_subdirectory(reports)
 add_subdirectory(bench)
 
 include(CTest)

@@ -14,8 +14,10 @@ add_executable(kickscope_tests
   test_kick_detection.cpp
   test_checkpoint.cpp
   test_replay.cpp
+  test_report.cpp
+  test_render.cpp
 )
-target_link_libraries(kickscope_tests PRIVATE kickscope_replay Catch2::Catch2)
+target_link_libraries(kickscope_tests PRIVATE kickscope_replay kickscope_reports Catch2::Catch2)
 target_compile_definitions(kickscope_tests PRIVATE
   KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KICKSCOPE_BINARY="$<TARGET_FILE:kickscope>")
 add_dependencies(kickscope_tests kickscope)

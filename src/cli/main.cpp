@@ -3,11 +3,15 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
 #include "core/errors.h"
 #include "replay/replay.h"
+#include "reports/compare.h"
+#include "reports/render.h"
+#include "reports/report_error.h"
 #include "run/run_case.h"
 
 namespace {
@@ -18,6 +22,9 @@ int exit_code_of(Command&& command) {
   try {
     return command();
   } catch (const ks::SceneError& error) {
+    std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
+    return 2;
+  } catch (const ks::ReportInputError& error) {
     std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
     return 2;
   } catch (const std::exception& error) {
@@ -70,6 +77,25 @@ int main(int argc, char** argv) {
   replay->add_option("--set", replay_overrides, "a what-if: change the variant from the checkpoint on");
   replay->add_option("--threads", replay_threads, "OpenMP threads")->check(CLI::Range(1, 256));
 
+  std::vector<std::string> compare_dirs;
+  std::string compare_out;
+  ks::ReportOptions report_options;
+  bool compare_no_plots = false;
+  CLI::App* compare = app.add_subcommand(
+      "compare", "compare runs (run folders, or sweep folders with runs/*/): report.json, report.md, plots");
+  compare->add_option("dirs", compare_dirs, "run folders or sweep folders")->required();
+  compare->add_option("--baseline", report_options.baseline,
+                      "the run the others are compared with (default: the one differing least from all)");
+  compare->add_option("--out", compare_out, "output folder (default: the folder given, when only one is)");
+  compare->add_flag("--no-plots", compare_no_plots, "skip speed_error.png (matplotlib)");
+
+  std::string render_dir;
+  bool render_no_plots = false;
+  CLI::App* render = app.add_subcommand(
+      "render", "pictures of a 2D run in DIR/render/: frames by pressure, run.gif, kicks, plots");
+  render->add_option("dir", render_dir, "the run's output folder")->required();
+  render->add_flag("--no-plots", render_no_plots, "skip energy.png and pressure_depth.png (matplotlib)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -77,6 +103,39 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
+  if (compare->parsed()) {
+    if (compare_out.empty() && compare_dirs.size() != 1) {
+      std::fprintf(stderr, "kickscope compare: give --out DIR when comparing more than one folder\n");
+      return 2;
+    }
+    return exit_code_of([&] {
+      report_options.plots = !compare_no_plots;
+      const std::filesystem::path out = compare_out.empty() ? compare_dirs.front() : compare_out;
+      const std::vector<std::filesystem::path> dirs(compare_dirs.begin(), compare_dirs.end());
+      const nlohmann::json report = ks::write_report(dirs, out, report_options);
+      std::printf("kickscope compare  %zu runs, baseline %s, %zu survived the full duration\n",
+                  report["runs"].size(), report["baseline"]["run"].get<std::string>().c_str(),
+                  report["survived"].size());
+      std::printf("  output      %s/  report.json, report.md%s\n", out.string().c_str(),
+                  report_options.plots ? ", speed_error.png" : "");
+      return 0;
+    });
+  }
+  if (render->parsed()) {
+    return exit_code_of([&] {
+      const auto start = std::chrono::steady_clock::now();
+      const ks::RenderOutcome outcome = ks::render_run(render_dir, {!render_no_plots});
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::printf("kickscope render  %s  (%.1f s)\n", render_dir.c_str(), wall);
+      std::printf("  frames      %d PNG in %s/frames/, animation run.gif\n", outcome.frames,
+                  outcome.folder.string().c_str());
+      std::printf("  kicks       %zu picture(s)%s\n", outcome.kick_pictures.size(),
+                  outcome.kick_pictures.empty() ? "" : (": " + outcome.kick_pictures.front() + "...").c_str());
+      for (const std::string& plot : outcome.plots) std::printf("  plot        %s\n", plot.c_str());
+      for (const std::string& note : outcome.notes) std::printf("  note        %s\n", note.c_str());
+      return 0;
+    });
+  }
   if (replay->parsed()) {
     return exit_code_of([&] {
       ks::ReplayRequest request;

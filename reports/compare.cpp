@@ -1,0 +1,455 @@
+#include "reports/compare.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <set>
+
+#include "core/errors.h"
+#include "io/summary.h"
+#include "reports/metric_table.h"
+#include "reports/python_plots.h"
+#include "reports/report_error.h"
+
+namespace ks {
+
+namespace {
+
+using Json = nlohmann::json;
+using Flat = std::map<std::string, Json>;
+
+// The pictures `kickscope render` leaves in a run folder that report.md links to, by label.
+const std::pair<const char*, const char*> kRunPictures[] = {
+    {"animation", "render/run.gif"}, {"energy", "render/energy.png"}, {"pressure", "render/pressure_depth.png"}};
+
+// Leaves of a JSON document by path ("solver.kernel", "bodies[0].max"); arrays of plain values are leaves.
+void flatten(const Json& value, const std::string& path, Flat& out) {
+  const bool has_objects = value.is_array() && std::any_of(value.begin(), value.end(),
+                                                           [](const Json& v) { return v.is_structured(); });
+  if (value.is_object()) {
+    for (const auto& [key, child] : value.items()) flatten(child, path.empty() ? key : path + "." + key, out);
+  } else if (has_objects) {
+    for (std::size_t i = 0; i < value.size(); ++i) flatten(value[i], fmt::format("{}[{}]", path, i), out);
+  } else {
+    out[path] = value;
+  }
+}
+
+// A run's variant: every leaf of its resolved scene but the scene's name, which labels rather than varies.
+Flat scene_fields(const RunFolder& run) {
+  Flat fields;
+  flatten(run.summary.at("scene"), "", fields);
+  fields.erase("name");
+  return fields;
+}
+
+// The fields of `fields` whose value differs from (or is absent in) `base`, and those of `base` it lacks.
+Json variant_against(const Flat& fields, const Flat& base, const std::set<std::string>& ignored = {}) {
+  Json diff = Json::object();
+  for (const auto& [path, value] : fields)
+    if (!ignored.count(path) && (!base.count(path) || base.at(path) != value)) diff[path] = value;
+  for (const auto& [path, value] : base)
+    if (!ignored.count(path) && !fields.count(path)) diff[path] = nullptr;
+  return diff;
+}
+
+// The default baseline: the run whose scene differs from all the others in the fewest fields in total (the
+// centre of a sweep: in a one-axis-at-a-time sweep, the base case), the first by name on a tie. Counted per
+// field from how often each value occurs, so it costs runs x fields, not runs^2.
+std::size_t central_run(const std::vector<Flat>& scenes) {
+  std::map<std::string, std::map<std::string, std::size_t>> occurrences;
+  std::set<std::string> paths;
+  for (const Flat& scene : scenes)
+    for (const auto& [path, value] : scene) paths.insert(path);
+  for (const Flat& scene : scenes)
+    for (const std::string& path : paths)
+      ++occurrences[path][scene.count(path) ? scene.at(path).dump() : "<absent>"];
+  std::size_t best = 0, best_differences = std::numeric_limits<std::size_t>::max();
+  for (std::size_t r = 0; r < scenes.size(); ++r) {
+    std::size_t differences = 0;
+    for (const std::string& path : paths)
+      differences +=
+          scenes.size() - occurrences[path][scenes[r].count(path) ? scenes[r].at(path).dump() : "<absent>"];
+    if (differences < best_differences) best = r, best_differences = differences;
+  }
+  return best;
+}
+
+// Numeric (or null) metrics of a summary, nested objects flattened, with the run-level numbers a report
+// compares (wall time, throughput) and time_survived (the simulated time reached) when the run lacks it.
+Json run_metrics(const Json& summary) {
+  Flat leaves;
+  flatten(summary.value("metrics", Json::object()), "", leaves);
+  Json metrics = Json::object();
+  for (const auto& [name, value] : leaves)
+    if (value.is_number() || value.is_null()) metrics[name] = value;
+  for (const char* name : {"wall_seconds", "particle_steps_per_second"})
+    if (summary.contains(name)) metrics[name] = summary[name];
+  if (!metrics.contains("time_survived") && summary.contains("time")) metrics["time_survived"] = summary["time"];
+  return metrics;
+}
+
+std::optional<double> number(const Json& object, const std::string& key) {
+  if (!object.contains(key) || !object[key].is_number()) return std::nullopt;
+  return object[key].get<double>();
+}
+
+Json against_baseline(const Json& metrics, const Json& baseline) {
+  Json diff = Json::object();
+  for (const auto& [name, value] : metrics.items()) {
+    const auto mine = number(metrics, name), theirs = number(baseline, name);
+    if (!mine || !theirs) continue;
+    const double difference = *mine - *theirs;
+    const Better better = metric_info(name).better;
+    Json verdict = nullptr;
+    if (difference == 0.0)
+      verdict = "same";
+    else if (better != Better::none)
+      verdict = (difference < 0.0) == (better == Better::lower) ? "better" : "worse";
+    diff[name] = {{"value", *mine},
+                  {"baseline", *theirs},
+                  {"difference", difference},
+                  {"relative", *theirs != 0.0 ? Json(difference / std::abs(*theirs)) : Json(nullptr)},
+                  {"verdict", verdict}};
+  }
+  return diff;
+}
+
+// The runs not dominated in (wall time, error), both lower being better, among the survivors that have both.
+Json pareto_set(const Json& runs, const std::string& metric) {
+  struct Point {
+    std::string run;
+    double wall, error;
+  };
+  std::vector<Point> points;
+  for (const Json& run : runs) {
+    const auto wall = number(run["metrics"], "wall_seconds"), error = number(run["metrics"], metric);
+    if (run["survived"].get<bool>() && wall && error) points.push_back({run["name"], *wall, *error});
+  }
+  Json set = Json::array();
+  std::sort(points.begin(), points.end(), [](const Point& a, const Point& b) {
+    return std::tie(a.wall, a.error, a.run) < std::tie(b.wall, b.error, b.run);
+  });
+  for (const Point& p : points) {
+    const bool dominated = std::any_of(points.begin(), points.end(), [&](const Point& q) {
+      return q.wall <= p.wall && q.error <= p.error && (q.wall < p.wall || q.error < p.error);
+    });
+    if (!dominated) set.push_back({{"run", p.run}, {"wall_seconds", p.wall}, {metric, p.error}});
+  }
+  return set;
+}
+
+// The order of report.md: survivors first, then by the primary error (missing last), then by wall time.
+Json ranking(const Json& runs, const Json& primary) {
+  std::vector<const Json*> order;
+  for (const Json& run : runs) order.push_back(&run);
+  auto key = [&](const Json* run) {
+    const auto error = primary.is_null() ? std::nullopt : number((*run)["metrics"], primary);
+    const auto wall = number((*run)["metrics"], "wall_seconds");
+    return std::make_tuple(!(*run)["survived"].get<bool>(), !error, error.value_or(0.0), !wall,
+                           wall.value_or(0.0), (*run)["name"].get<std::string>());
+  };
+  std::stable_sort(order.begin(), order.end(), [&](const Json* a, const Json* b) { return key(a) < key(b); });
+  Json names = Json::array();
+  for (const Json* run : order) names.push_back((*run)["name"]);
+  return names;
+}
+
+Json first_kick_brief(const Json& kick) {
+  if (kick.is_null()) return nullptr;
+  Json brief = {{"step", kick["step"]}, {"time", kick["time"]}};
+  if (kick.contains("region")) {
+    const Json& region = kick["region"];
+    for (const char* key : {"centroid", "box", "particle_count"})
+      if (region.contains(key)) brief[key] = region[key];
+  }
+  if (kick.contains("hallmark")) brief["hallmark"] = kick["hallmark"];
+  return brief;
+}
+
+std::string format_value(const Json& value) {
+  if (value.is_null()) return "-";
+  if (value.is_number()) return fmt::format("{:.4g}", value.get<double>());
+  if (value.is_string()) return value.get<std::string>();
+  return value.dump();
+}
+
+// A variant as the --set arguments that make it from the baseline.
+std::string variant_text(const Json& variant) {
+  if (variant.empty()) return "(baseline)";
+  std::string text;
+  for (const auto& [path, value] : variant.items())
+    text += fmt::format("{}{}={}", text.empty() ? "" : " ", path, value.is_string() ? value.get<std::string>()
+                                                                                     : value.dump());
+  return text;
+}
+
+std::string utc_timestamp() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+}  // namespace
+
+Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& options,
+                  const std::filesystem::path& out_dir) {
+  if (runs.empty()) throw ReportInputError("no runs to compare");
+  std::vector<Flat> scenes;
+  for (const RunFolder& run : runs) scenes.push_back(scene_fields(run));
+  std::size_t base = central_run(scenes);
+  std::string rule = "the run whose resolved scene differs least from all the others' (first by name on a tie)";
+  if (!options.baseline.empty()) {
+    const auto it = std::find_if(runs.begin(), runs.end(),
+                                 [&](const RunFolder& run) { return run.name == options.baseline; });
+    if (it == runs.end()) {
+      std::string names;
+      for (const RunFolder& run : runs) names += (names.empty() ? "" : ", ") + run.name;
+      throw ReportInputError(fmt::format("--baseline {}: no such run (the runs: {})", options.baseline, names));
+    }
+    base = static_cast<std::size_t>(it - runs.begin());
+    rule = "given (--baseline)";
+  }
+  const Json baseline_metrics = run_metrics(runs[base].summary);
+
+  Json entries = Json::array();
+  std::set<std::string> metric_names;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const Json& s = runs[r].summary;
+    const double end_time = s["scene"].value("end_time", 0.0), time = s.value("time", 0.0);
+    const std::string status = s.value("status", "unknown");
+    Json metrics = run_metrics(s);
+    for (const auto& [name, value] : metrics.items()) metric_names.insert(name);
+    Json entry = {
+        {"name", runs[r].name},
+        {"dir", runs[r].dir.lexically_proximate(out_dir).generic_string()},
+        {"case", s.value("case", "")},
+        {"status", status},
+        {"survived", status == "completed" && time >= end_time * (1.0 - 1e-9)},
+        {"end_time", end_time},
+        {"steps", s.value("steps", 0)},
+        {"cell_size", s["scene"]["domain"].value("cell_size", 0.0)},
+        {"first_kick", first_kick_brief(s.value("first_kick", Json(nullptr)))},
+        {"variant", variant_against(scenes[r], scenes[base])},
+        {"metrics", metrics},
+        {"against_baseline", r == base ? Json::object() : against_baseline(metrics, baseline_metrics)}};
+    if (s.contains("reason")) entry["reason"] = s["reason"];
+    entries.push_back(std::move(entry));
+  }
+
+  Json metric_table = Json::object(), errors = Json::array();
+  for (const std::string& name : metric_names) {
+    const MetricInfo info = metric_info(name);
+    metric_table[name] = {
+        {"better", to_string(info.better)}, {"unit", info.unit}, {"error", info.is_error}, {"meaning", info.meaning}};
+    if (info.is_error) errors.push_back(name);
+  }
+  Json primary = nullptr;
+  for (const char* preferred : {"hydrostatic_error_late", "energy_budget_error", "checkerboard_index_late"})
+    if (primary.is_null() && std::any_of(entries.begin(), entries.end(), [&](const Json& run) {
+          return number(run["metrics"], preferred).has_value();
+        }))
+      primary = preferred;
+  if (primary.is_null())
+    for (const Json& name : errors)
+      if (primary.is_null() && std::any_of(entries.begin(), entries.end(), [&](const Json& run) {
+            return number(run["metrics"], name).has_value();
+          }))
+        primary = name;
+
+  Json pareto = Json::object();
+  for (const Json& name : errors) pareto[name.get<std::string>()] = pareto_set(entries, name);
+  Json survived = Json::array();
+  for (const Json& run : entries)
+    if (run["survived"].get<bool>()) survived.push_back(run["name"]);
+
+  // Runs that differ only in the cell size are one variant at several resolutions.
+  std::map<std::string, std::vector<std::size_t>> by_variant;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    Flat without_resolution = scenes[r];
+    without_resolution.erase("domain.cell_size");
+    by_variant[Json(without_resolution).dump()].push_back(r);
+  }
+  Json resolutions = Json::array();
+  for (const auto& [key, members] : by_variant) {
+    std::set<double> sizes;
+    for (std::size_t r : members) sizes.insert(entries[r]["cell_size"].get<double>());
+    if (sizes.size() < 2) continue;
+    std::vector<std::size_t> ordered = members;
+    std::sort(ordered.begin(), ordered.end(), [&](std::size_t a, std::size_t b) {
+      return std::make_pair(-entries[a]["cell_size"].get<double>(), entries[a]["name"].get<std::string>()) <
+             std::make_pair(-entries[b]["cell_size"].get<double>(), entries[b]["name"].get<std::string>());
+    });
+    Json points = Json::array();
+    for (std::size_t r : ordered) {
+      Json point = {{"run", entries[r]["name"]},
+                    {"cell_size", entries[r]["cell_size"]},
+                    {"survived", entries[r]["survived"]},
+                    {"wall_seconds", entries[r]["metrics"].value("wall_seconds", Json(nullptr))}};
+      for (const Json& name : errors) point[name.get<std::string>()] = entries[r]["metrics"].value(name, Json(nullptr));
+      points.push_back(std::move(point));
+    }
+    resolutions.push_back(
+        {{"variant", variant_against(scenes[ordered.front()], scenes[base], {"domain.cell_size"})},
+         {"points", points}});
+  }
+  std::sort(resolutions.begin(), resolutions.end(), [](const Json& a, const Json& b) {
+    return a["points"][0]["run"].get<std::string>() < b["points"][0]["run"].get<std::string>();
+  });
+
+  return {{"format", "kickscope-report"},
+          {"version", kReportVersion},
+          {"kickscope_version", KICKSCOPE_VERSION},
+          {"baseline", {{"run", runs[base].name}, {"rule", rule}}},
+          {"metrics", metric_table},
+          {"error_metrics", errors},
+          {"primary_error", primary},
+          {"ranking", ranking(entries, primary)},
+          {"runs", entries},
+          {"survived", survived},
+          {"pareto", pareto},
+          {"resolutions", resolutions}};
+}
+
+std::string report_markdown(const Json& report) {
+  std::map<std::string, const Json*> runs;
+  for (const Json& run : report["runs"]) runs[run["name"]] = &run;
+  const Json& errors = report["error_metrics"];
+  auto unit = [&](const std::string& metric) {
+    const std::string u = report["metrics"].contains(metric) ? report["metrics"][metric]["unit"].get<std::string>() : "";
+    return u.empty() || u == "1" ? std::string() : " (" + u + ")";
+  };
+  std::string md = "# kickscope report\n\n";
+  md += fmt::format("{} runs; baseline `{}` ({}). Generated {} by kickscope {}, report format {} v{}.\n\n",
+                    report["runs"].size(), report["baseline"]["run"].get<std::string>(),
+                    report["baseline"]["rule"].get<std::string>(), report.value("generated_at", "-"),
+                    report["kickscope_version"].get<std::string>(), report["format"].get<std::string>(),
+                    report["version"].get<int>());
+  md += fmt::format("## Runs\n\nSurvivors of the full duration first, then {}by wall time. A variant is written "
+                    "as the `--set` fields that differ from the baseline.\n\n",
+                    report["primary_error"].is_null()
+                        ? std::string()
+                        : "by `" + report["primary_error"].get<std::string>() + "` (lower first), then ");
+  md += "| run | variant | status | survived | time survived (s) | first kick |";
+  for (const Json& e : errors) md += fmt::format(" {}{} |", e.get<std::string>(), unit(e));
+  md += " wall (s) | M particle-steps/s | pictures |\n|---|---|---|---|---|---|";
+  for (std::size_t i = 0; i < errors.size(); ++i) md += "---|";
+  md += "---|---|---|\n";
+  for (const Json& name : report["ranking"]) {
+    const Json& run = *runs.at(name);
+    const Json& m = run["metrics"];
+    const Json& kick = run["first_kick"];
+    std::string pictures;
+    for (const auto& [label, link] : run.value("pictures", Json::object()).items())
+      pictures += fmt::format("{}[{}]({})", pictures.empty() ? "" : " ", label, link.get<std::string>());
+    md += fmt::format("| {} | {} | {} | {} | {} | {} |", name.get<std::string>(), variant_text(run["variant"]),
+                      run["status"].get<std::string>(), run["survived"].get<bool>() ? "yes" : "no",
+                      format_value(m.value("time_survived", Json(nullptr))),
+                      kick.is_null() ? "none" : fmt::format("t = {:.4g} s (step {})", kick["time"].get<double>(),
+                                                             kick["step"].get<long long>()));
+    for (const Json& e : errors) md += fmt::format(" {} |", format_value(m.value(e, Json(nullptr))));
+    const auto rate = m.value("particle_steps_per_second", Json(nullptr));
+    md += fmt::format(" {} | {} | {} |\n", format_value(m.value("wall_seconds", Json(nullptr))),
+                      rate.is_number() ? fmt::format("{:.3g}", rate.get<double>() / 1e6) : "-",
+                      pictures.empty() ? "-" : pictures);
+  }
+
+  Json compared = errors;
+  compared.push_back("time_survived");
+  compared.push_back("wall_seconds");
+  md += "\n## Against the baseline\n\nEach error, the time survived and the wall time as value (change relative to "
+        "the baseline).\n\n";
+  md += "| run |";
+  for (const Json& metric : compared) md += fmt::format(" {} |", metric.get<std::string>());
+  md += "\n|---|";
+  for (std::size_t i = 0; i < compared.size(); ++i) md += "---|";
+  md += "\n";
+  for (const Json& name : report["ranking"]) {
+    const Json& diff = (*runs.at(name))["against_baseline"];
+    if (diff.empty()) continue;
+    md += "| " + name.get<std::string>() + " |";
+    for (const Json& metric : compared) {
+      const std::string key = metric;
+      if (!diff.contains(key)) {
+        md += " - |";
+        continue;
+      }
+      const Json& d = diff[key];
+      md += fmt::format(" {} ({}{}) |", format_value(d["value"]),
+                        d["relative"].is_null() ? "" : fmt::format("{:+.1f} %", 100.0 * d["relative"].get<double>()),
+                        d["verdict"].is_null() || d["verdict"] == "same" ? "" : ", " + d["verdict"].get<std::string>());
+    }
+    md += "\n";
+  }
+
+  md += "\n## Survived the full duration\n\n";
+  std::string survivors;
+  for (const Json& name : report["survived"]) survivors += (survivors.empty() ? "" : ", ") + name.get<std::string>();
+  md += (survivors.empty() ? std::string("none") : survivors) + "\n";
+
+  md += "\n## Pareto sets: wall time against each error\n\nAmong the survivors, the runs no other run beats in "
+        "both wall time and the error, fastest first.\n\n";
+  if (report["pareto"].empty()) md += "No error metric in these runs' summaries.\n";
+  for (const auto& [metric, set] : report["pareto"].items()) {
+    std::string members;
+    for (const Json& p : set)
+      members += fmt::format("{}`{}` ({} s, {})", members.empty() ? "" : ", ", p["run"].get<std::string>(),
+                             format_value(p["wall_seconds"]), format_value(p[metric]));
+    md += fmt::format("- **{}**: {}\n", metric, members.empty() ? "no survivor has it" : members);
+  }
+
+  md += "\n## Speed against error across resolutions\n\n";
+  if (report["resolutions"].empty())
+    md += "No variant was run at more than one `domain.cell_size`.\n";
+  for (const Json& group : report["resolutions"]) {
+    md += fmt::format("Variant {}:\n\n| cell size (m) | run | survived | wall (s) |", variant_text(group["variant"]));
+    for (const Json& e : errors) md += fmt::format(" {} |", e.get<std::string>());
+    md += "\n|---|---|---|---|";
+    for (std::size_t i = 0; i < errors.size(); ++i) md += "---|";
+    md += "\n";
+    for (const Json& p : group["points"]) {
+      md += fmt::format("| {} | {} | {} | {} |", format_value(p["cell_size"]), p["run"].get<std::string>(),
+                        p["survived"].get<bool>() ? "yes" : "no", format_value(p["wall_seconds"]));
+      for (const Json& e : errors) md += fmt::format(" {} |", format_value(p.value(e.get<std::string>(), Json(nullptr))));
+      md += "\n";
+    }
+    md += "\n";
+  }
+  if (report.contains("plots") && report["plots"].contains("speed_error"))
+    md += fmt::format("\n![speed against error]({})\n", report["plots"]["speed_error"].get<std::string>());
+  return md;
+}
+
+Json write_report(const std::vector<std::filesystem::path>& run_dirs, const std::filesystem::path& out_dir,
+                  const ReportOptions& options) {
+  const std::vector<RunFolder> runs = load_run_folders(run_dirs);
+  Json report = build_report(runs, options, out_dir);
+  // Pictures `kickscope render` made of a run, linked from the tables.
+  for (Json& run : report["runs"]) {
+    for (const auto& [label, file] : kRunPictures) {
+      const std::string link = run["dir"].get<std::string>() + "/" + file;
+      if (std::filesystem::exists(out_dir / link)) run["pictures"][label] = link;
+    }
+  }
+  if (options.plots) report["plots"] = {{"speed_error", "speed_error.png"}};
+  report["generated_at"] = utc_timestamp();
+  std::filesystem::create_directories(out_dir);
+  write_json_file(out_dir / "report.json", report);
+  const std::filesystem::path md_file = out_dir / "report.md";
+  std::ofstream md(md_file, std::ios::trunc);
+  md << report_markdown(report);
+  md.close();
+  if (!md) throw IoError("cannot write " + md_file.string());
+  if (options.plots) run_plot_script("speed_error.py", {(out_dir / "report.json").string(), (out_dir / "speed_error.png").string()});
+  return report;
+}
+
+}  // namespace ks

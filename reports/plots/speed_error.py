@@ -1,0 +1,60 @@
+"""Wall time against each error metric of a report: one panel a metric, the Pareto set joined, runs of one
+variant at several resolutions joined by a dotted line, survivors filled and the others hollow.
+
+usage: speed_error.py REPORT.json OUT.png
+"""
+import json
+import sys
+
+from plot_common import plt, save
+
+
+def main(report_json, out_png):
+    with open(report_json) as f:
+        report = json.load(f)
+    # Without an error metric in the runs, time survived is the one measure of quality left.
+    metrics = report["error_metrics"] or ["time_survived"]
+    runs = {run["name"]: run for run in report["runs"]}
+    figure, panels = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4.4), layout="constrained",
+                                  squeeze=False)
+    for axes, metric in zip(panels[0], metrics):
+        drawn = False
+        for run in report["runs"]:
+            wall, error = run["metrics"].get("wall_seconds"), run["metrics"].get(metric)
+            if wall is None or error is None:
+                continue
+            drawn = True
+            survived = run["survived"]
+            axes.scatter([wall], [error], s=28, color="tab:blue" if survived else "none",
+                         edgecolors="tab:blue" if survived else "tab:red", linewidths=1.2)
+            axes.annotate(run["name"], (wall, error), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        front = report["pareto"].get(metric, [])
+        if front:
+            axes.plot([p["wall_seconds"] for p in front], [p[metric] for p in front], color="tab:green",
+                      linewidth=1.2, label="Pareto set (survivors)")
+        for group in report["resolutions"]:
+            points = [p for p in group["points"] if p.get(metric) is not None and p["wall_seconds"] is not None]
+            if len(points) > 1:
+                axes.plot([p["wall_seconds"] for p in points], [p[metric] for p in points], color="grey",
+                          linestyle=":", linewidth=1.0)
+                for p in points:
+                    axes.annotate(f"h = {p['cell_size']:g} m", (p["wall_seconds"], p[metric]), fontsize=6,
+                                  xytext=(3, -9), textcoords="offset points", color="grey")
+        positive = [runs[n]["metrics"].get(metric) for n in runs]
+        positive = [v for v in positive if v is not None]
+        if positive and min(positive) > 0 and max(positive) / min(positive) > 20:
+            axes.set_yscale("log")
+        unit = report["metrics"].get(metric, {}).get("unit", "")
+        axes.set_xlabel("wall time (s)")
+        axes.set_ylabel(metric + (f" ({unit})" if unit and unit != "1" else ""))
+        axes.set_title(f"speed against {metric}" if drawn else f"{metric}: no run has it", fontsize=10)
+        axes.grid(alpha=0.3)
+        if front:
+            axes.legend(fontsize=8)
+    figure.suptitle(f"{len(report['runs'])} runs, baseline {report['baseline']['run']}; "
+                    "hollow red: did not survive", fontsize=9)
+    save(figure, out_png)
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:3])

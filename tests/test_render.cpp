@@ -1,0 +1,122 @@
+// kickscope render (reports/render.h): frame PNGs, the GIF, a picture at each kick and the plots, checked
+// as files (signatures and sizes); a kick's step has its frame in frames.h5; bad input is refused.
+#include <catch2/catch.hpp>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "io/frames_hdf5.h"
+#include "reports/render.h"
+#include "reports/report_error.h"
+#include "run/run_case.h"
+#include "scene/scene.h"
+#include "support.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string read_bytes(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::uint32_t big_endian_32(const std::string& bytes, std::size_t at) {
+  std::uint32_t value = 0;
+  for (std::size_t i = 0; i < 4; ++i) value = value << 8 | static_cast<unsigned char>(bytes[at + i]);
+  return value;
+}
+
+struct Size {
+  std::uint32_t width = 0, height = 0;
+  bool operator==(const Size&) const = default;
+};
+
+// A PNG's size from its IHDR chunk, which must come first after the signature.
+Size png_size(const fs::path& file) {
+  const std::string bytes = read_bytes(file);
+  INFO(file.string());
+  REQUIRE(bytes.size() > 33);
+  REQUIRE(bytes.substr(0, 8) == std::string("\x89PNG\r\n\x1a\n", 8));
+  REQUIRE(bytes.substr(12, 4) == "IHDR");
+  return {big_endian_32(bytes, 16), big_endian_32(bytes, 20)};
+}
+
+// A GIF89a's logical screen size (little-endian), and how many image descriptors (0x2c after a block) follow.
+Size gif_size(const fs::path& file) {
+  const std::string bytes = read_bytes(file);
+  INFO(file.string());
+  REQUIRE(bytes.size() > 13);
+  REQUIRE(bytes.substr(0, 6) == "GIF89a");
+  REQUIRE(static_cast<unsigned char>(bytes.back()) == 0x3b);  // the trailer: the file was finished
+  auto little = [&](std::size_t at) {
+    return static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at]) |
+                                      static_cast<unsigned char>(bytes[at + 1]) << 8);
+  };
+  return {little(6), little(8)};
+}
+
+}  // namespace
+
+TEST_CASE("render draws every frame, the GIF, each kick with its frame, and the plots, as valid images",
+          "[render]") {
+  const fs::path run = fs::temp_directory_path() / ks_test::unique_name("kickscope-render-run");
+  fs::remove_all(run);
+  {
+    ks_test::SingleThread one_thread;
+    // dt 13 x the stable one: kicks at steps 4 and 5, a blow-up at step 5 (README, labelled runs).
+    const ks::Scene scene = ks::load_scene(ks_test::case_path("dam_break"),
+                                           {"solver.dt=0.002", "output.frame_interval=0.004",
+                                            "output.checkpoint_interval=0"});
+    ks::run_case(scene, {run, "dam_break", 1, false, {}});
+  }
+  std::vector<std::int64_t> kick_steps;
+  {
+    std::ifstream in(run / "events.jsonl");
+    for (std::string line; std::getline(in, line);)
+      if (const json event = json::parse(line); event["level"] == "kick") kick_steps.push_back(event["step"]);
+  }
+  REQUIRE(kick_steps.size() >= 2);
+  const ks::FrameReader reader(run / "frames.h5");
+  for (const std::int64_t step : kick_steps)
+    CHECK(std::binary_search(reader.steps().begin(), reader.steps().end(), step));
+  CHECK(reader.read(reader.steps().front()).fields.count("mass") == 1);
+
+  const ks::RenderOutcome outcome = ks::render_run(run, {true});
+  CHECK(outcome.frames == static_cast<int>(reader.steps().size()));
+  CHECK(outcome.kick_pictures.size() == kick_steps.size());
+  CHECK(outcome.notes.empty());
+  // The box is 480 px wide; margins (16 each side), the colour bar's gap, bar and labels (14 + 16 + 78).
+  const Size frame = png_size(run / "render/frames/frame-000000000.png");
+  CHECK(frame.width == 16 + 480 + 14 + 16 + 78);
+  CHECK(frame.height > 300);
+  for (const std::int64_t step : reader.steps()) {
+    char name[64];
+    std::snprintf(name, sizeof name, "frame-%09lld.png", static_cast<long long>(step));
+    CHECK(png_size(run / "render/frames" / name) == frame);
+  }
+  for (const std::string& kick : outcome.kick_pictures) CHECK(png_size(run / "render" / kick) == frame);
+  CHECK(gif_size(run / "render/run.gif") == frame);
+  CHECK(outcome.plots == std::vector<std::string>{"energy.png", "pressure_depth.png"});
+  CHECK(png_size(run / "render/energy.png").width > 400);
+  CHECK(png_size(run / "render/pressure_depth.png").width > 400);
+  fs::remove_all(run);
+}
+
+TEST_CASE("render refuses a folder without summary.json and a run without frames", "[render]") {
+  const fs::path dir = fs::temp_directory_path() / ks_test::unique_name("kickscope-render-bad");
+  fs::remove_all(dir);
+  fs::create_directories(dir / "empty");
+  REQUIRE_THROWS_AS(ks::render_run(dir / "empty", {false}), ks::ReportInputError);
+  {
+    ks_test::SingleThread one_thread;
+    const ks::Scene scene = ks::load_scene(ks_test::case_path("dam_break"),
+                                           {"end_time=0.004", "output.frame_interval=0", "output.checkpoint_interval=0"});
+    ks::run_case(scene, {dir / "no_frames", "dam_break", 1, false, {}});
+  }
+  REQUIRE_THROWS_WITH(ks::render_run(dir / "no_frames", {false}), Catch::Contains("no frames.h5"));
+  fs::remove_all(dir);
+}
