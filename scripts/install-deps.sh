@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages kickscope builds with, if any is missing. Needs root (or sudo).
 set -euo pipefail
+# cairo, giflib and the DejaVu font draw the frames of `kickscope render`; matplotlib draws the plots.
 packages=(g++ cmake make pkg-config libeigen3-dev libhdf5-dev libfmt-dev nlohmann-json3-dev
-          catch2 libcli11-dev libxxhash-dev)
+          catch2 libcli11-dev libxxhash-dev libcairo2-dev libgif-dev fonts-dejavu-core python3-matplotlib)
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
