@@ -80,14 +80,14 @@ std::vector<KickEvent> kick_events(const std::filesystem::path& file) {
     kicks.push_back({line_number, event["step"].get<std::int64_t>(), event["time"].get<double>(),
                      Outline{{box["min"][0].get<double>(), box["min"][1].get<double>()},
                              {box["max"][0].get<double>(), box["max"][1].get<double>()},
-                             fmt::format("kick {}: {} particles, {:.0f} g", line_number,
+                             fmt::format("kick {}: {} particles, up to {:.3g} g", line_number,
                                          event["where"].value("particle_count", 0),
                                          event["details"].value("max_acceleration_g", 0.0))}});
   }
   return kicks;
 }
 
-// The last frame's pressures against depth below the top particle of their cell column, with the
+// A frame's pressures against depth below the top particle of their cell column, with the
 // column-weight reference of PROBLEM.md (src/analysis/hydrostatic.h), for pressure_depth.py.
 void write_pressure_depth(const Frame& frame, const SceneFacts& facts, const std::filesystem::path& file) {
   Particles<2> particles;
@@ -170,7 +170,14 @@ RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptio
   if (!options.plots) return outcome;
   run_plot_script("energy.py", {run_dir.string(), (outcome.folder / "energy.png").string()});
   outcome.plots.push_back("energy.png");
-  const Frame last = reader.read(reader.steps().back());
+  // The latest state the kicks have not touched yet: the last frame before the first kick, else the last.
+  std::int64_t late_step = reader.steps().back();
+  if (summary["first_kick"].is_object()) {
+    const auto before = std::lower_bound(reader.steps().begin(), reader.steps().end(),
+                                         summary["first_kick"]["step"].get<std::int64_t>());
+    if (before != reader.steps().begin()) late_step = *std::prev(before);
+  }
+  const Frame last = reader.read(late_step);
   if (!last.fields.count("mass")) {
     outcome.notes.push_back("pressure_depth.png: the frames have no particle mass (a run older than it)");
     return outcome;
@@ -179,7 +186,7 @@ RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptio
   run_plot_script("pressure_depth.py",
                   {(outcome.folder / "pressure_depth.csv").string(), (outcome.folder / "pressure_depth.png").string(),
                    fmt::format("{}", last.time), fmt::format("{}", facts.density), fmt::format("{}", facts.gravity),
-                   scene["name"].get<std::string>()});
+                   fmt::format("{}", facts.column_height), scene["name"].get<std::string>()});
   outcome.plots.push_back("pressure_depth.png");
   return outcome;
 }

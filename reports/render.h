@@ -2,7 +2,8 @@
 // `kickscope render DIR`: pictures of one 2D run in DIR/render/: a PNG of every particle frame (coloured by
 // pressure, with the time and the variant), the animation run.gif, a picture of each kick with its region
 // outlined, and the matplotlib plots energy.png (energy terms against time, kicks marked) and
-// pressure_depth.png (the last frame's particle pressures against depth with the hydrostatic reference).
+// pressure_depth.png (particle pressures against depth with the hydrostatic references, in the last frame
+// before the first kick, or the last frame).
 #include <filesystem>
 #include <string>
 #include <vector>

@@ -23,12 +23,15 @@ def main(run_dir, out_png):
     dissipated, total = column("dissipated_energy"), column("total_energy")
     e0 = total[0]
     figure, axes = plt.subplots(figsize=(8, 4.8), layout="constrained")
-    axes.plot(t, kinetic, label="kinetic", color="tab:blue")
-    axes.plot(t, [g - gravity[0] for g in gravity], label="gravitational - its initial value", color="tab:green")
-    axes.plot(t, stored, label="stored (EOS)", color="tab:orange")
-    axes.plot(t, dissipated, label="dissipated D (viscosity)", color="tab:purple")
-    axes.plot(t, [e + d - e0 for e, d in zip(total, dissipated)], label="budget E + D - E0 (0 if exact)",
-              color="black", linewidth=1.6)
+    curves = {
+        "kinetic": (kinetic, "tab:blue"),
+        "gravitational - its initial value": ([g - gravity[0] for g in gravity], "tab:green"),
+        "stored (EOS)": (stored, "tab:orange"),
+        "dissipated D (viscosity)": (dissipated, "tab:purple"),
+        "budget E + D - E0 (0 if exact)": ([e + d - e0 for e, d in zip(total, dissipated)], "black"),
+    }
+    for label, (values, colour) in curves.items():
+        axes.plot(t, values, label=label, color=colour, linewidth=1.6 if colour == "black" else 1.2)
     kicks = [e for e in events if e["level"] == "kick"]
     for i, kick in enumerate(kicks):
         axes.axvline(kick["time"], color="red", linestyle="--", linewidth=1.0,
@@ -37,6 +40,20 @@ def main(run_dir, out_png):
     for i, event in enumerate(fatal):
         axes.axvline(event["time"], color="darkred", linestyle=":", linewidth=1.4,
                      label="fatal events (blow-up)" if i == 0 else None)
+    # A blow-up's last steps reach energies orders of magnitude above the run's: keep the scale of the run
+    # before its first fatal event and say what went off the scale.
+    curves = [values for values, _ in curves.values()]
+    end = next((e["time"] for e in fatal), None)
+    before = [i for i, time in enumerate(t) if end is None or time < end]
+    if end is not None and before:
+        low = min(min(c[i] for i in before) for c in curves)
+        high = max(max(c[i] for i in before) for c in curves)
+        peak = max(max(abs(v) for v in c) for c in curves)
+        pad = 0.15 * max(high - low, 1e-9)
+        if peak > high + 3 * pad or -peak < low - 3 * pad:
+            axes.set_ylim(low - pad, high + pad)
+            axes.text(0.01, 0.97, f"off the scale after t = {end:.4g} s: up to {peak:.3g} J/m",
+                      transform=axes.transAxes, fontsize=8, color="darkred", va="top")
     axes.axhline(0.0, color="grey", linewidth=0.5)
     axes.set_xlabel("time (s)")
     axes.set_ylabel("energy per metre of thickness (J/m)")
