@@ -348,7 +348,8 @@ std::string report_markdown(const Json& report) {
     const Json& m = run["metrics"];
     const Json& kick = run["first_kick"];
     std::string pictures;
-    for (const auto& [label, link] : run.value("pictures", Json::object()).items())
+    const Json links = run.value("pictures", Json::object());  // named: items() would outlive a temporary
+    for (const auto& [label, link] : links.items())
       pictures += fmt::format("{}[{}]({})", pictures.empty() ? "" : " ", label, link.get<std::string>());
     md += fmt::format("| {} | {} | {} | {} | {} | {} |", name.get<std::string>(), variant_text(run["variant"]),
                       run["status"].get<std::string>(), run["survived"].get<bool>() ? "yes" : "no",

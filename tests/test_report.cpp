@@ -10,6 +10,7 @@
 #include <string>
 
 #include "reports/compare.h"
+#include "reports/render.h"
 #include "reports/report_error.h"
 #include "run/run_case.h"
 #include "scene/scene.h"
@@ -76,6 +77,8 @@ TEST_CASE("a report of tiny real runs names each variant, the survivors, the kic
   tiny_run(sweep, "coarse", {"domain.cell_size=0.02"});
   tiny_run(sweep, "big_dt", {"solver.dt=0.002"});  // blows up at step 5, kicks from step 4
 
+  ks::render_run(sweep / "runs/big_dt", {false});  // report.md links to the pictures a run has
+
   const json report = ks::write_report({sweep}, sweep, {"", false});
   CHECK(report["format"] == "kickscope-report");
   CHECK(report["version"] == ks::kReportVersion);
@@ -103,6 +106,8 @@ TEST_CASE("a report of tiny real runs names each variant, the survivors, the kic
 
   const std::string md = read_text(sweep / "report.md");
   CHECK(md.find("| gimp | solver.kernel=gimp | completed | yes |") != std::string::npos);
+  CHECK(runs[1]["pictures"] == json{{"animation", "runs/big_dt/render/run.gif"}});
+  CHECK(md.find("[animation](runs/big_dt/render/run.gif) |") != std::string::npos);
   CHECK(md.find("| big_dt | solver.dt=0.002 | blew-up | no | 0.01 | t = 0.008 s (step 4) |") != std::string::npos);
   CHECK(json::parse(read_text(sweep / "report.json")) == report);
   fs::remove_all(sweep);
