@@ -206,7 +206,7 @@ Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& optio
   std::vector<Flat> scenes;
   for (const RunFolder& run : runs) scenes.push_back(scene_fields(run));
   std::size_t base = central_run(scenes);
-  std::string rule = "the run whose resolved scene differs least from all the others' (first by name on a tie)";
+  std::string rule = "default: the run whose resolved scene differs least from the others, first by name on a tie";
   if (!options.baseline.empty()) {
     const auto it = std::find_if(runs.begin(), runs.end(),
                                  [&](const RunFolder& run) { return run.name == options.baseline; });
@@ -384,9 +384,13 @@ std::string report_markdown(const Json& report) {
         continue;
       }
       const Json& d = diff[key];
+      if (d["verdict"] == "same") {
+        md += fmt::format(" {} (same) |", format_value(d["value"]));
+        continue;
+      }
       md += fmt::format(" {} ({}{}) |", format_value(d["value"]),
                         d["relative"].is_null() ? "" : fmt::format("{:+.1f} %", 100.0 * d["relative"].get<double>()),
-                        d["verdict"].is_null() || d["verdict"] == "same" ? "" : ", " + d["verdict"].get<std::string>());
+                        d["verdict"].is_null() ? "" : ", " + d["verdict"].get<std::string>());
     }
     md += "\n";
   }
