@@ -1,8 +1,11 @@
 #include "reports/gif_writer.h"
 
 #include <fmt/format.h>
+#include <fcntl.h>
 #include <gif_lib.h>
+#include <unistd.h>
 
+#include <stdexcept>
 #include <vector>
 
 #include "core/errors.h"
@@ -18,13 +21,28 @@ void check(int result, GifFileType* gif, const std::filesystem::path& file, cons
 
 }  // namespace
 
-GifWriter::GifWriter(const std::filesystem::path& file, int width, int height, int delay_cs)
-    : file_(file), width_(width), height_(height), delay_cs_(delay_cs) {
+GifWriter::GifWriter(const std::filesystem::path& file, int width, int height, int delay_cs,
+                     std::vector<Rgb> palette)
+    : file_(file), width_(width), height_(height), delay_cs_(delay_cs), palette_(std::move(palette)) {
+  if (palette_.size() < 2 || palette_.size() > 256)
+    throw std::invalid_argument(fmt::format("GifWriter: a palette of {} colours", palette_.size()));
+  // Created here rather than by giflib, which would make the file readable by its owner only (removed
+  // first: an existing file keeps its mode).
+  std::error_code ignored;
+  std::filesystem::remove(file, ignored);
+  const int fd = open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
   int error = 0;
-  gif_ = EGifOpenFileName(file.c_str(), false, &error);
-  if (!gif_) throw IoError(fmt::format("{}: cannot create GIF: {}", file.string(), GifErrorString(error)));
+  if (fd < 0 || !(gif_ = EGifOpenFileHandle(fd, &error))) {
+    if (fd >= 0) ::close(fd);
+    throw IoError(fmt::format("{}: cannot create GIF", file.string()));
+  }
   EGifSetGifVersion(gif_, true);  // GIF89a: animation needs its extensions
-  check(EGifPutScreenDesc(gif_, width, height, 8, 0, nullptr), gif_, file_, "header");
+  std::vector<GifColorType> colours(256, GifColorType{0, 0, 0});  // a colour map has 2^k entries
+  for (std::size_t i = 0; i < palette_.size(); ++i) colours[i] = {palette_[i][0], palette_[i][1], palette_[i][2]};
+  ColorMapObject* map = GifMakeMapObject(256, colours.data());
+  const int result = EGifPutScreenDesc(gif_, width, height, 8, 0, map);
+  GifFreeMapObject(map);
+  check(result, gif_, file_, "header");
   // The NETSCAPE2.0 application extension: loop forever (count 0).
   const GifByteType loop[] = {1, 0, 0};
   check(EGifPutExtensionLeader(gif_, APPLICATION_EXT_FUNC_CODE), gif_, file_, "loop extension");
@@ -37,31 +55,31 @@ GifWriter::~GifWriter() {
   if (gif_) EGifCloseFile(gif_, nullptr);
 }
 
-void GifWriter::add_frame(const std::uint8_t* argb, int stride) {
-  const std::size_t n = static_cast<std::size_t>(width_) * height_;
-  std::vector<GifByteType> red(n), green(n), blue(n), indices(n);
-  for (int y = 0; y < height_; ++y) {
-    const auto* row = reinterpret_cast<const std::uint32_t*>(argb + static_cast<std::size_t>(y) * stride);
-    for (int x = 0; x < width_; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * width_ + x;
-      red[i] = (row[x] >> 16) & 0xff, green[i] = (row[x] >> 8) & 0xff, blue[i] = row[x] & 0xff;
-    }
+std::uint8_t GifWriter::nearest(std::uint32_t rgb) {
+  if (const auto it = nearest_.find(rgb); it != nearest_.end()) return it->second;
+  const int r = (rgb >> 16) & 0xff, g = (rgb >> 8) & 0xff, b = rgb & 0xff;
+  std::size_t best = 0;
+  int best_distance = 1 << 30;
+  for (std::size_t i = 0; i < palette_.size(); ++i) {  // the first of equals wins: deterministic
+    const int dr = r - palette_[i][0], dg = g - palette_[i][1], db = b - palette_[i][2];
+    const int distance = dr * dr + dg * dg + db * db;
+    if (distance < best_distance) best = i, best_distance = distance;
   }
-  int colours = 256;
-  std::vector<GifColorType> palette(256);
-  if (GifQuantizeBuffer(width_, height_, &colours, red.data(), green.data(), blue.data(), indices.data(),
-                        palette.data()) != GIF_OK)
-    throw IoError(fmt::format("{}: cannot quantize a frame", file_.string()));
-  ColorMapObject* map = GifMakeMapObject(256, palette.data());
+  return nearest_[rgb] = static_cast<std::uint8_t>(best);
+}
+
+void GifWriter::add_frame(const std::uint8_t* argb, int stride) {
+  std::vector<GifByteType> row_indices(static_cast<std::size_t>(width_));
   GraphicsControlBlock control{DISPOSAL_UNSPECIFIED, false, delay_cs_, NO_TRANSPARENT_COLOR};
   GifByteType extension[4];
   EGifGCBToExtension(&control, extension);
-  int result = EGifPutExtension(gif_, GRAPHICS_EXT_FUNC_CODE, 4, extension);
-  if (result == GIF_OK) result = EGifPutImageDesc(gif_, 0, 0, width_, height_, false, map);
-  for (int y = 0; result == GIF_OK && y < height_; ++y)
-    result = EGifPutLine(gif_, indices.data() + static_cast<std::size_t>(y) * width_, width_);
-  GifFreeMapObject(map);
-  check(result, gif_, file_, "frame");
+  check(EGifPutExtension(gif_, GRAPHICS_EXT_FUNC_CODE, 4, extension), gif_, file_, "frame");
+  check(EGifPutImageDesc(gif_, 0, 0, width_, height_, false, nullptr), gif_, file_, "frame");
+  for (int y = 0; y < height_; ++y) {
+    const auto* row = reinterpret_cast<const std::uint32_t*>(argb + static_cast<std::size_t>(y) * stride);
+    for (int x = 0; x < width_; ++x) row_indices[x] = nearest(row[x] & 0xffffff);
+    check(EGifPutLine(gif_, row_indices.data(), width_), gif_, file_, "frame");
+  }
 }
 
 void GifWriter::close() {

@@ -62,6 +62,26 @@ double view_height(const FrameReader& reader, const SceneFacts& facts) {
   return std::min(facts.domain_size[1], std::ceil((highest + 0.05) * 10.0) / 10.0);
 }
 
+// The GIF's colours: the colour scale finely, greys for the text and the box, reds for a kick's outline.
+std::vector<GifWriter::Rgb> picture_palette() {
+  std::vector<GifWriter::Rgb> palette;
+  auto add = [&](double r, double g, double b) {
+    palette.push_back({static_cast<std::uint8_t>(std::lround(255 * r)), static_cast<std::uint8_t>(std::lround(255 * g)),
+                       static_cast<std::uint8_t>(std::lround(255 * b))});
+  };
+  constexpr int kScale = 200, kGreys = 40, kReds = 16;
+  for (int i = 0; i < kScale; ++i) {
+    const auto rgb = viridis(i / (kScale - 1.0));
+    add(rgb[0], rgb[1], rgb[2]);
+  }
+  for (int i = 0; i < kGreys; ++i) add(i / (kGreys - 1.0), i / (kGreys - 1.0), i / (kGreys - 1.0));
+  for (int i = 0; i < kReds; ++i) {  // from the outline's red towards white (its label's anti-aliased edge)
+    const double w = i / (kReds - 1.0);
+    add(0.85 + 0.15 * w, 0.1 + 0.9 * w, 0.1 + 0.9 * w);
+  }
+  return palette;
+}
+
 struct KickEvent {
   int line;  // its line in events.jsonl, from 0 (replay --event takes it)
   std::int64_t step;
@@ -144,7 +164,8 @@ RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptio
         describe_solver(scene), describe_material(scene)};
   };
 
-  GifWriter gif(outcome.folder / "run.gif", picture.width(), picture.height(), kGifDelayCentiseconds);
+  GifWriter gif(outcome.folder / "run.gif", picture.width(), picture.height(), kGifDelayCentiseconds,
+                picture_palette());
   for (const std::int64_t step : reader.steps()) {
     const Frame frame = reader.read(step);
     picture.draw(frame, caption(frame, ""), std::nullopt);

@@ -1,7 +1,10 @@
 // kickscope render (reports/render.h): frame PNGs, the GIF, a picture at each kick and the plots, checked
 // as files (signatures and sizes); a kick's step has its frame in frames.h5; bad input is refused.
+#include <sys/wait.h>
+
 #include <catch2/catch.hpp>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -118,5 +121,12 @@ TEST_CASE("render refuses a folder without summary.json and a run without frames
     ks::run_case(scene, {dir / "no_frames", "dam_break", 1, false, {}});
   }
   REQUIRE_THROWS_WITH(ks::render_run(dir / "no_frames", {false}), Catch::Contains("no frames.h5"));
+  // The command: exit code 2, nothing drawn.
+  const std::string command = std::string(KICKSCOPE_BINARY) + " render " + (dir / "no_frames").string() + " 2> " +
+                              (dir / "console.log").string();
+  const int status = std::system(command.c_str());
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 2);
+  CHECK_FALSE(fs::exists(dir / "no_frames" / "render"));
   fs::remove_all(dir);
 }
