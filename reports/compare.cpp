@@ -24,8 +24,9 @@ using Json = nlohmann::json;
 using Flat = std::map<std::string, Json>;
 
 // The pictures `kickscope render` leaves in a run folder that report.md links to, by label.
-const std::pair<const char*, const char*> kRunPictures[] = {
-    {"animation", "render/run.gif"}, {"energy", "render/energy.png"}, {"pressure", "render/pressure_depth.png"}};
+const std::pair<const char*, const char*> kRunPictures[] = {{"animation", "render/run.gif"},
+                                                            {"energy", "render/energy.png"},
+                                                            {"pressure", "render/pressure_depth.png"}};
 
 // Leaves of a JSON document by path ("solver.kernel", "bodies[0].max"); arrays of plain values are leaves.
 void flatten(const Json& value, const std::string& path, Flat& out) {
@@ -90,7 +91,8 @@ Json run_metrics(const Json& summary) {
     if (value.is_number() || value.is_null()) metrics[name] = value;
   for (const char* name : {"wall_seconds", "particle_steps_per_second"})
     if (summary.contains(name)) metrics[name] = summary[name];
-  if (!metrics.contains("time_survived") && summary.contains("time")) metrics["time_survived"] = summary["time"];
+  if (!metrics.contains("time_survived") && summary.contains("time"))
+    metrics["time_survived"] = summary["time"];
   return metrics;
 }
 
@@ -184,8 +186,8 @@ std::string variant_text(const Json& variant) {
   if (variant.empty()) return "(baseline)";
   std::string text;
   for (const auto& [path, value] : variant.items())
-    text += fmt::format("{}{}={}", text.empty() ? "" : " ", path, value.is_string() ? value.get<std::string>()
-                                                                                     : value.dump());
+    text += fmt::format("{}{}={}", text.empty() ? "" : " ", path,
+                        value.is_string() ? value.get<std::string>() : value.dump());
   return text;
 }
 
@@ -206,14 +208,16 @@ Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& optio
   std::vector<Flat> scenes;
   for (const RunFolder& run : runs) scenes.push_back(scene_fields(run));
   std::size_t base = central_run(scenes);
-  std::string rule = "default: the run whose resolved scene differs least from the others, first by name on a tie";
+  std::string rule =
+      "default: the run whose resolved scene differs least from the others, first by name on a tie";
   if (!options.baseline.empty()) {
     const auto it = std::find_if(runs.begin(), runs.end(),
                                  [&](const RunFolder& run) { return run.name == options.baseline; });
     if (it == runs.end()) {
       std::string names;
       for (const RunFolder& run : runs) names += (names.empty() ? "" : ", ") + run.name;
-      throw ReportInputError(fmt::format("--baseline {}: no such run (the runs: {})", options.baseline, names));
+      throw ReportInputError(
+          fmt::format("--baseline {}: no such run (the runs: {})", options.baseline, names));
     }
     base = static_cast<std::size_t>(it - runs.begin());
     rule = "given (--baseline)";
@@ -248,8 +252,10 @@ Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& optio
   Json metric_table = Json::object(), errors = Json::array();
   for (const std::string& name : metric_names) {
     const MetricInfo info = metric_info(name);
-    metric_table[name] = {
-        {"better", to_string(info.better)}, {"unit", info.unit}, {"error", info.is_error}, {"meaning", info.meaning}};
+    metric_table[name] = {{"better", to_string(info.better)},
+                          {"unit", info.unit},
+                          {"error", info.is_error},
+                          {"meaning", info.meaning}};
     if (info.is_error) errors.push_back(name);
   }
   Json primary = nullptr;
@@ -294,7 +300,8 @@ Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& optio
                     {"cell_size", entries[r]["cell_size"]},
                     {"survived", entries[r]["survived"]},
                     {"wall_seconds", entries[r]["metrics"].value("wall_seconds", Json(nullptr))}};
-      for (const Json& name : errors) point[name.get<std::string>()] = entries[r]["metrics"].value(name, Json(nullptr));
+      for (const Json& name : errors)
+        point[name.get<std::string>()] = entries[r]["metrics"].value(name, Json(nullptr));
       points.push_back(std::move(point));
     }
     resolutions.push_back(
@@ -324,7 +331,8 @@ std::string report_markdown(const Json& report) {
   for (const Json& run : report["runs"]) runs[run["name"]] = &run;
   const Json& errors = report["error_metrics"];
   auto unit = [&](const std::string& metric) {
-    const std::string u = report["metrics"].contains(metric) ? report["metrics"][metric]["unit"].get<std::string>() : "";
+    const std::string u =
+        report["metrics"].contains(metric) ? report["metrics"][metric]["unit"].get<std::string>() : "";
     return u.empty() || u == "1" ? std::string() : " (" + u + ")";
   };
   std::string md = "# kickscope report\n\n";
@@ -333,11 +341,12 @@ std::string report_markdown(const Json& report) {
                     report["baseline"]["rule"].get<std::string>(), report.value("generated_at", "-"),
                     report["kickscope_version"].get<std::string>(), report["format"].get<std::string>(),
                     report["version"].get<int>());
-  md += fmt::format("## Runs\n\nSurvivors of the full duration first, then {}by wall time. A variant is written "
-                    "as the `--set` fields that differ from the baseline.\n\n",
-                    report["primary_error"].is_null()
-                        ? std::string()
-                        : "by `" + report["primary_error"].get<std::string>() + "` (lower first), then ");
+  md += fmt::format(
+      "## Runs\n\nSurvivors of the full duration first, then {}by wall time. A variant is written "
+      "as the `--set` fields that differ from the baseline.\n\n",
+      report["primary_error"].is_null()
+          ? std::string()
+          : "by `" + report["primary_error"].get<std::string>() + "` (lower first), then ");
   md += "| run | variant | status | survived | time survived (s) | first kick |";
   for (const Json& e : errors) md += fmt::format(" {}{} |", e.get<std::string>(), unit(e));
   md += " wall (s) | M particle-steps/s | pictures |\n|---|---|---|---|---|---|";
@@ -351,11 +360,13 @@ std::string report_markdown(const Json& report) {
     const Json links = run.value("pictures", Json::object());  // named: items() would outlive a temporary
     for (const auto& [label, link] : links.items())
       pictures += fmt::format("{}[{}]({})", pictures.empty() ? "" : " ", label, link.get<std::string>());
-    md += fmt::format("| {} | {} | {} | {} | {} | {} |", name.get<std::string>(), variant_text(run["variant"]),
-                      run["status"].get<std::string>(), run["survived"].get<bool>() ? "yes" : "no",
-                      format_value(m.value("time_survived", Json(nullptr))),
-                      kick.is_null() ? "none" : fmt::format("t = {:.4g} s (step {})", kick["time"].get<double>(),
-                                                             kick["step"].get<long long>()));
+    md +=
+        fmt::format("| {} | {} | {} | {} | {} | {} |", name.get<std::string>(), variant_text(run["variant"]),
+                    run["status"].get<std::string>(), run["survived"].get<bool>() ? "yes" : "no",
+                    format_value(m.value("time_survived", Json(nullptr))),
+                    kick.is_null() ? "none"
+                                   : fmt::format("t = {:.4g} s (step {})", kick["time"].get<double>(),
+                                                 kick["step"].get<long long>()));
     for (const Json& e : errors) md += fmt::format(" {} |", format_value(m.value(e, Json(nullptr))));
     const auto rate = m.value("particle_steps_per_second", Json(nullptr));
     md += fmt::format(" {} | {} | {} |\n", format_value(m.value("wall_seconds", Json(nullptr))),
@@ -366,8 +377,10 @@ std::string report_markdown(const Json& report) {
   Json compared = errors;
   compared.push_back("time_survived");
   compared.push_back("wall_seconds");
-  md += "\n## Against the baseline\n\nEach error, the time survived and the wall time as value (change relative to "
-        "the baseline).\n\n";
+  md +=
+      "\n## Against the baseline\n\nEach error, the time survived and the wall time as value (change "
+      "relative to "
+      "the baseline).\n\n";
   md += "| run |";
   for (const Json& metric : compared) md += fmt::format(" {} |", metric.get<std::string>());
   md += "\n|---|";
@@ -388,20 +401,23 @@ std::string report_markdown(const Json& report) {
         md += fmt::format(" {} (same) |", format_value(d["value"]));
         continue;
       }
-      md += fmt::format(" {} ({}{}) |", format_value(d["value"]),
-                        d["relative"].is_null() ? "" : fmt::format("{:+.1f} %", 100.0 * d["relative"].get<double>()),
-                        d["verdict"].is_null() ? "" : ", " + d["verdict"].get<std::string>());
+      md += fmt::format(
+          " {} ({}{}) |", format_value(d["value"]),
+          d["relative"].is_null() ? "" : fmt::format("{:+.1f} %", 100.0 * d["relative"].get<double>()),
+          d["verdict"].is_null() ? "" : ", " + d["verdict"].get<std::string>());
     }
     md += "\n";
   }
 
   md += "\n## Survived the full duration\n\n";
   std::string survivors;
-  for (const Json& name : report["survived"]) survivors += (survivors.empty() ? "" : ", ") + name.get<std::string>();
+  for (const Json& name : report["survived"])
+    survivors += (survivors.empty() ? "" : ", ") + name.get<std::string>();
   md += (survivors.empty() ? std::string("none") : survivors) + "\n";
 
-  md += "\n## Pareto sets: wall time against each error\n\nAmong the survivors, the runs no other run beats in "
-        "both wall time and the error, fastest first.\n\n";
+  md +=
+      "\n## Pareto sets: wall time against each error\n\nAmong the survivors, the runs no other run beats in "
+      "both wall time and the error, fastest first.\n\n";
   if (report["pareto"].empty()) md += "No error metric in these runs' summaries.\n";
   for (const auto& [metric, set] : report["pareto"].items()) {
     std::string members;
@@ -412,10 +428,10 @@ std::string report_markdown(const Json& report) {
   }
 
   md += "\n## Speed against error across resolutions\n\n";
-  if (report["resolutions"].empty())
-    md += "No variant was run at more than one `domain.cell_size`.\n";
+  if (report["resolutions"].empty()) md += "No variant was run at more than one `domain.cell_size`.\n";
   for (const Json& group : report["resolutions"]) {
-    md += fmt::format("Variant {}:\n\n| cell size (m) | run | survived | wall (s) |", variant_text(group["variant"]));
+    md += fmt::format("Variant {}:\n\n| cell size (m) | run | survived | wall (s) |",
+                      variant_text(group["variant"]));
     for (const Json& e : errors) md += fmt::format(" {} |", e.get<std::string>());
     md += "\n|---|---|---|---|";
     for (std::size_t i = 0; i < errors.size(); ++i) md += "---|";
@@ -423,7 +439,8 @@ std::string report_markdown(const Json& report) {
     for (const Json& p : group["points"]) {
       md += fmt::format("| {} | {} | {} | {} |", format_value(p["cell_size"]), p["run"].get<std::string>(),
                         p["survived"].get<bool>() ? "yes" : "no", format_value(p["wall_seconds"]));
-      for (const Json& e : errors) md += fmt::format(" {} |", format_value(p.value(e.get<std::string>(), Json(nullptr))));
+      for (const Json& e : errors)
+        md += fmt::format(" {} |", format_value(p.value(e.get<std::string>(), Json(nullptr))));
       md += "\n";
     }
     md += "\n";
@@ -453,7 +470,9 @@ Json write_report(const std::vector<std::filesystem::path>& run_dirs, const std:
   md << report_markdown(report);
   md.close();
   if (!md) throw IoError("cannot write " + md_file.string());
-  if (options.plots) run_plot_script("speed_error.py", {(out_dir / "report.json").string(), (out_dir / "speed_error.png").string()});
+  if (options.plots)
+    run_plot_script("speed_error.py",
+                    {(out_dir / "report.json").string(), (out_dir / "speed_error.png").string()});
   return report;
 }
 

@@ -128,8 +128,10 @@ void FramePicture::draw(const Frame& frame, const std::vector<std::string>& capt
   cairo_set_dash(cr, nullptr, 0, 0.0);
   if (cropped) {
     cairo_set_source_rgb(cr, 0.4, 0.4, 0.4);
-    show_text(cr, fmt::format("y = {:.2g} m (the box goes on to {:.3g} m)", style_.view_height, style_.domain_size[1]),
-              px(0) + 4.0, domain_top_ + 12.0, 10.0, box_w - 8.0);
+    show_text(
+        cr,
+        fmt::format("y = {:.2g} m (the box goes on to {:.3g} m)", style_.view_height, style_.domain_size[1]),
+        px(0) + 4.0, domain_top_ + 12.0, 10.0, box_w - 8.0);
   }
 
   if (outline) {
@@ -147,7 +149,8 @@ void FramePicture::draw(const Frame& frame, const std::vector<std::string>& capt
     const double label_y = y0 - 6.0 > domain_top_ + 14.0 ? y0 - 6.0 : y1 + 16.0;
     // On a white ground: over the particles, red on viridis would be unreadable.
     cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
-    cairo_rectangle(cr, label_x - 2.0, label_y - extents.height - 3.0, extents.x_advance + 4.0, extents.height + 6.0);
+    cairo_rectangle(cr, label_x - 2.0, label_y - extents.height - 3.0, extents.x_advance + 4.0,
+                    extents.height + 6.0);
     cairo_fill(cr);
     cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
     cairo_move_to(cr, label_x, label_y);
@@ -168,15 +171,15 @@ void FramePicture::draw(const Frame& frame, const std::vector<std::string>& capt
   cairo_stroke(cr);
   show_text(cr, "pressure (kPa)", bar_left_ - 4.0, domain_top_ + 10.0, 11.0, width_ - bar_left_);
   const double step_kpa = tick_step(range / 1e3 / 6.0);
-  for (double kpa = std::ceil(style_.pressure_min / 1e3 / step_kpa) * step_kpa; kpa <= style_.pressure_max / 1e3;
-       kpa += step_kpa) {
+  for (double kpa = std::ceil(style_.pressure_min / 1e3 / step_kpa) * step_kpa;
+       kpa <= style_.pressure_max / 1e3; kpa += step_kpa) {
     const double fraction = (kpa * 1e3 - style_.pressure_min) / range;
     const double y = std::round(bar_top + (1.0 - fraction) * (std::floor(bar_h) - 1));
     cairo_move_to(cr, bar_left_ + kBarWidth, y + 0.5);
     cairo_line_to(cr, bar_left_ + kBarWidth + 4.0, y + 0.5);
     cairo_stroke(cr);
-    show_text(cr, fmt::format("{:g}", std::abs(kpa) < 1e-9 * step_kpa ? 0.0 : kpa), bar_left_ + kBarWidth + 6.0,
-              y + 4.0, 10.0, kLabelWidth - 8.0);
+    show_text(cr, fmt::format("{:g}", std::abs(kpa) < 1e-9 * step_kpa ? 0.0 : kpa),
+              bar_left_ + kBarWidth + 6.0, y + 4.0, 10.0, kLabelWidth - 8.0);
   }
   show_text(cr, "colours clip", bar_left_ - 4.0, bar_top + bar_h + 16.0, 10.0, width_ - bar_left_);
   show_text(cr, "outside", bar_left_ - 4.0, bar_top + bar_h + 28.0, 10.0, width_ - bar_left_);
@@ -189,8 +192,12 @@ void FramePicture::write_png(const std::filesystem::path& file) const {
     throw IoError("cannot write " + file.string());
 }
 
-const std::uint8_t* FramePicture::pixels() const { return cairo_image_surface_get_data(surface_.get()); }
+const std::uint8_t* FramePicture::pixels() const {
+  return cairo_image_surface_get_data(surface_.get());
+}
 
-int FramePicture::stride() const { return cairo_image_surface_get_stride(surface_.get()); }
+int FramePicture::stride() const {
+  return cairo_image_surface_get_stride(surface_.get());
+}
 
 }  // namespace ks

@@ -36,7 +36,8 @@ class FramePicture {
   FramePicture& operator=(const FramePicture&) = delete;
 
   // Draws the frame (its `pressure` field) over whatever was drawn before.
-  void draw(const Frame& frame, const std::vector<std::string>& caption, const std::optional<Outline>& outline);
+  void draw(const Frame& frame, const std::vector<std::string>& caption,
+            const std::optional<Outline>& outline);
   void write_png(const std::filesystem::path& file) const;  // throws IoError
 
   int width() const { return width_; }

@@ -1,7 +1,7 @@
 #include "reports/gif_writer.h"
 
-#include <fmt/format.h>
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <gif_lib.h>
 #include <unistd.h>
 
@@ -16,7 +16,8 @@ namespace {
 
 void check(int result, GifFileType* gif, const std::filesystem::path& file, const char* what) {
   if (result != GIF_OK)
-    throw IoError(fmt::format("{}: cannot write GIF {}: {}", file.string(), what, GifErrorString(gif->Error)));
+    throw IoError(
+        fmt::format("{}: cannot write GIF {}: {}", file.string(), what, GifErrorString(gif->Error)));
 }
 
 }  // namespace
@@ -36,9 +37,10 @@ GifWriter::GifWriter(const std::filesystem::path& file, int width, int height, i
     if (fd >= 0) ::close(fd);
     throw IoError(fmt::format("{}: cannot create GIF", file.string()));
   }
-  EGifSetGifVersion(gif_, true);  // GIF89a: animation needs its extensions
+  EGifSetGifVersion(gif_, true);                                  // GIF89a: animation needs its extensions
   std::vector<GifColorType> colours(256, GifColorType{0, 0, 0});  // a colour map has 2^k entries
-  for (std::size_t i = 0; i < palette_.size(); ++i) colours[i] = {palette_[i][0], palette_[i][1], palette_[i][2]};
+  for (std::size_t i = 0; i < palette_.size(); ++i)
+    colours[i] = {palette_[i][0], palette_[i][1], palette_[i][2]};
   ColorMapObject* map = GifMakeMapObject(256, colours.data());
   const int result = EGifPutScreenDesc(gif_, width, height, 8, 0, map);
   GifFreeMapObject(map);

@@ -10,12 +10,14 @@ namespace {
 // a report adds (wall_seconds, particle_steps_per_second).
 const std::map<std::string, MetricInfo>& known_metrics() {
   static const std::map<std::string, MetricInfo> table = {
-      {"time_survived", {Better::higher, "s", false, "simulated time before a blow-up (the end time if none)"}},
+      {"time_survived",
+       {Better::higher, "s", false, "simulated time before a blow-up (the end time if none)"}},
       {"energy_budget_error", {Better::lower, "1", true, "max abs(E + D - E0) / E0 over the run"}},
       {"hydrostatic_error_late",
        {Better::lower, "rho0 g H", true, "RMS of P - P_hyd (column weight) over the last 10 % of the run"}},
       {"checkerboard_index_late",
-       {Better::lower, "rho0 g H", true, "RMS of P minus its nodal projection over the last 10 % of the run"}},
+       {Better::lower, "rho0 g H", true,
+        "RMS of P minus its nodal projection over the last 10 % of the run"}},
       {"min_J", {Better::higher, "1", false, "smallest J over the run (J <= 0 is a blow-up)"}},
       {"max_J", {Better::none, "1", false, "largest J over the run"}},
       {"peak_memory_bytes", {Better::lower, "B", false, "peak resident memory of the run"}},

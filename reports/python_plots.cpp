@@ -35,18 +35,20 @@ void run_plot_script(const std::string& script, const std::vector<std::string>& 
   argv.push_back(nullptr);
   pid_t child = 0;
   if (posix_spawnp(&child, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-    throw PlotError(fmt::format("cannot start {} for {}: install python3 and python3-matplotlib "
-                                "(scripts/install-deps.sh), or set KICKSCOPE_PYTHON",
-                                python, script));
+    throw PlotError(
+        fmt::format("cannot start {} for {}: install python3 and python3-matplotlib "
+                    "(scripts/install-deps.sh), or set KICKSCOPE_PYTHON",
+                    python, script));
   int status = 0;
   while (waitpid(child, &status, 0) < 0) {
     if (errno != EINTR) throw PlotError(fmt::format("lost the plot script {}", script));
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
   if (WIFEXITED(status) && WEXITSTATUS(status) == kNoMatplotlib)
-    throw PlotError(fmt::format("{} needs matplotlib for {}: install python3-matplotlib "
-                                "(scripts/install-deps.sh), or set KICKSCOPE_PYTHON",
-                                python, script));
+    throw PlotError(
+        fmt::format("{} needs matplotlib for {}: install python3-matplotlib "
+                    "(scripts/install-deps.sh), or set KICKSCOPE_PYTHON",
+                    python, script));
   throw PlotError(fmt::format("plot script {} failed ({} {}); its message is above", path,
                               WIFEXITED(status) ? "exit code" : "signal",
                               WIFEXITED(status) ? WEXITSTATUS(status) : WTERMSIG(status)));

@@ -33,8 +33,8 @@ struct SceneFacts {
 
 SceneFacts scene_facts(const nlohmann::json& scene, const std::filesystem::path& run_dir) {
   if (scene["domain"]["size"].size() != 2)
-    throw ReportInputError(fmt::format("{}: kickscope render draws 2D runs; this one is {}D", run_dir.string(),
-                                       scene["domain"]["size"].size()));
+    throw ReportInputError(fmt::format("{}: kickscope render draws 2D runs; this one is {}D",
+                                       run_dir.string(), scene["domain"]["size"].size()));
   SceneFacts facts;
   facts.domain_size = {scene["domain"]["size"][0].get<double>(), scene["domain"]["size"][1].get<double>()};
   facts.cell_size = scene["domain"]["cell_size"];
@@ -43,7 +43,8 @@ SceneFacts scene_facts(const nlohmann::json& scene, const std::filesystem::path&
   facts.density = scene["materials"][body["material"].get<std::string>()]["density"];
   facts.gravity = std::hypot(scene["gravity"][0].get<double>(), scene["gravity"][1].get<double>());
   facts.column_height = 0.0;  // H, the top of the highest body: rho0 g H is the hydrostatic scale
-  for (const nlohmann::json& b : scene["bodies"]) facts.column_height = std::max(facts.column_height, b["max"][1].get<double>());
+  for (const nlohmann::json& b : scene["bodies"])
+    facts.column_height = std::max(facts.column_height, b["max"][1].get<double>());
   return facts;
 }
 
@@ -66,7 +67,8 @@ double view_height(const FrameReader& reader, const SceneFacts& facts) {
 std::vector<GifWriter::Rgb> picture_palette() {
   std::vector<GifWriter::Rgb> palette;
   auto add = [&](double r, double g, double b) {
-    palette.push_back({static_cast<std::uint8_t>(std::lround(255 * r)), static_cast<std::uint8_t>(std::lround(255 * g)),
+    palette.push_back({static_cast<std::uint8_t>(std::lround(255 * r)),
+                       static_cast<std::uint8_t>(std::lround(255 * g)),
                        static_cast<std::uint8_t>(std::lround(255 * b))});
   };
   constexpr int kScale = 200, kGreys = 40, kReds = 16;
@@ -118,7 +120,9 @@ void write_pressure_depth(const Frame& frame, const SceneFacts& facts, const std
   const std::vector<double> reference =
       column_weight_pressure(particles, facts.cell_size, facts.particle_spacing, facts.gravity);
   std::map<long, double> top;  // per cell column
-  auto column = [&](std::size_t p) { return static_cast<long>(std::floor(particles.position[p][0] / facts.cell_size)); };
+  auto column = [&](std::size_t p) {
+    return static_cast<long>(std::floor(particles.position[p][0] / facts.cell_size));
+  };
   for (std::size_t p = 0; p < frame.count; ++p) {
     auto [it, fresh] = top.try_emplace(column(p), particles.position[p][1]);
     if (!fresh) it->second = std::max(it->second, particles.position[p][1]);
@@ -144,7 +148,8 @@ RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptio
     throw ReportInputError(fmt::format("{}: no frames.h5 (the run wrote no frames: output.frame_interval 0?)",
                                        run_dir.string()));
   const FrameReader reader(run_dir / "frames.h5");
-  if (reader.steps().empty()) throw ReportInputError(fmt::format("{}: frames.h5 holds no frame", run_dir.string()));
+  if (reader.steps().empty())
+    throw ReportInputError(fmt::format("{}: frames.h5 holds no frame", run_dir.string()));
 
   RenderOutcome outcome;
   outcome.folder = run_dir / "render";
@@ -152,7 +157,8 @@ RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptio
   PictureStyle style;
   style.domain_size = facts.domain_size;
   style.particle_spacing = facts.particle_spacing;
-  // Hydrostatic scale rho0 g H at the top; a little tension shows below 0 (checker-boarding swings both ways).
+  // Hydrostatic scale rho0 g H at the top; a little tension shows below 0 (checker-boarding swings both
+  // ways).
   const double scale = facts.density * facts.gravity * facts.column_height;
   style.pressure_min = -0.25 * scale, style.pressure_max = 1.25 * scale;
   style.pixels_per_metre = kBoxWidthPixels / facts.domain_size[0];
@@ -160,7 +166,8 @@ RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptio
   FramePicture picture(style);
   auto caption = [&](const Frame& frame, const std::string& what) {
     return std::vector<std::string>{
-        fmt::format("{}   t = {:.3f} s   step {}{}", scene["name"].get<std::string>(), frame.time, frame.step, what),
+        fmt::format("{}   t = {:.3f} s   step {}{}", scene["name"].get<std::string>(), frame.time, frame.step,
+                    what),
         describe_solver(scene), describe_material(scene)};
   };
 
@@ -177,12 +184,13 @@ RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptio
 
   for (const KickEvent& kick : kick_events(run_dir / "events.jsonl")) {
     if (!std::binary_search(reader.steps().begin(), reader.steps().end(), kick.step)) {
-      outcome.notes.push_back(fmt::format("kick {} (step {}): no frame at its step (a run older than kick frames)",
-                                          kick.line, kick.step));
+      outcome.notes.push_back(fmt::format(
+          "kick {} (step {}): no frame at its step (a run older than kick frames)", kick.line, kick.step));
       continue;
     }
     const Frame frame = reader.read(kick.step);
-    picture.draw(frame, caption(frame, fmt::format("   kick (events.jsonl line {})", kick.line)), kick.outline);
+    picture.draw(frame, caption(frame, fmt::format("   kick (events.jsonl line {})", kick.line)),
+                 kick.outline);
     const std::string name = fmt::format("kick-{:03d}-step-{:09d}.png", kick.line, kick.step);
     picture.write_png(outcome.folder / name);
     outcome.kick_pictures.push_back(name);
@@ -204,10 +212,11 @@ RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptio
     return outcome;
   }
   write_pressure_depth(last, facts, outcome.folder / "pressure_depth.csv");
-  run_plot_script("pressure_depth.py",
-                  {(outcome.folder / "pressure_depth.csv").string(), (outcome.folder / "pressure_depth.png").string(),
-                   fmt::format("{}", last.time), fmt::format("{}", facts.density), fmt::format("{}", facts.gravity),
-                   fmt::format("{}", facts.column_height), scene["name"].get<std::string>()});
+  run_plot_script(
+      "pressure_depth.py",
+      {(outcome.folder / "pressure_depth.csv").string(), (outcome.folder / "pressure_depth.png").string(),
+       fmt::format("{}", last.time), fmt::format("{}", facts.density), fmt::format("{}", facts.gravity),
+       fmt::format("{}", facts.column_height), scene["name"].get<std::string>()});
   outcome.plots.push_back("pressure_depth.png");
   return outcome;
 }

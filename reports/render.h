@@ -15,8 +15,8 @@ struct RenderOptions {
 };
 
 struct RenderOutcome {
-  std::filesystem::path folder;           // DIR/render
-  int frames = 0;                         // frame PNGs, also the GIF's frames
+  std::filesystem::path folder;            // DIR/render
+  int frames = 0;                          // frame PNGs, also the GIF's frames
   std::vector<std::string> kick_pictures;  // file names in folder
   std::vector<std::string> plots;          // file names in folder
   std::vector<std::string> notes;          // what could not be drawn, and why

@@ -71,9 +71,9 @@ TEST_CASE("render draws every frame, the GIF, each kick with its frame, and the 
   {
     ks_test::SingleThread one_thread;
     // dt 13 x the stable one: kicks at steps 4 and 5, a blow-up at step 5 (README, labelled runs).
-    const ks::Scene scene = ks::load_scene(ks_test::case_path("dam_break"),
-                                           {"solver.dt=0.002", "output.frame_interval=0.004",
-                                            "output.checkpoint_interval=0"});
+    const ks::Scene scene =
+        ks::load_scene(ks_test::case_path("dam_break"),
+                       {"solver.dt=0.002", "output.frame_interval=0.004", "output.checkpoint_interval=0"});
     ks::run_case(scene, {run, "dam_break", 1, false, {}});
   }
   std::vector<std::int64_t> kick_steps;
@@ -116,14 +116,15 @@ TEST_CASE("render refuses a folder without summary.json and a run without frames
   REQUIRE_THROWS_AS(ks::render_run(dir / "empty", {false}), ks::ReportInputError);
   {
     ks_test::SingleThread one_thread;
-    const ks::Scene scene = ks::load_scene(ks_test::case_path("dam_break"),
-                                           {"end_time=0.004", "output.frame_interval=0", "output.checkpoint_interval=0"});
+    const ks::Scene scene =
+        ks::load_scene(ks_test::case_path("dam_break"),
+                       {"end_time=0.004", "output.frame_interval=0", "output.checkpoint_interval=0"});
     ks::run_case(scene, {dir / "no_frames", "dam_break", 1, false, {}});
   }
   REQUIRE_THROWS_WITH(ks::render_run(dir / "no_frames", {false}), Catch::Contains("no frames.h5"));
   // The command: exit code 2, nothing drawn.
-  const std::string command = std::string(KICKSCOPE_BINARY) + " render " + (dir / "no_frames").string() + " 2> " +
-                              (dir / "console.log").string();
+  const std::string command = std::string(KICKSCOPE_BINARY) + " render " + (dir / "no_frames").string() +
+                              " 2> " + (dir / "console.log").string();
   const int status = std::system(command.c_str());
   REQUIRE(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 2);

@@ -48,8 +48,10 @@ void fake_run(const fs::path& sweep, const std::string& name, const std::string&
   const json summary = {
       {"case", "made-up"},
       {"scene",
-       {{"name", "made-up"}, {"domain", {{"size", {1.0, 2.0}}, {"cell_size", 0.01}}},
-        {"solver", {{"kernel", kernel}}}, {"end_time", 1.0}}},
+       {{"name", "made-up"},
+        {"domain", {{"size", {1.0, 2.0}}, {"cell_size", 0.01}}},
+        {"solver", {{"kernel", kernel}}},
+        {"end_time", 1.0}}},
       {"status", status},
       {"time", status == "completed" ? 1.0 : 0.5},
       {"steps", 100},
@@ -108,7 +110,8 @@ TEST_CASE("a report of tiny real runs names each variant, the survivors, the kic
   CHECK(md.find("| gimp | solver.kernel=gimp | completed | yes |") != std::string::npos);
   CHECK(runs[1]["pictures"] == json{{"animation", "runs/big_dt/render/run.gif"}});
   CHECK(md.find("[animation](runs/big_dt/render/run.gif) |") != std::string::npos);
-  CHECK(md.find("| big_dt | solver.dt=0.002 | blew-up | no | 0.01 | t = 0.008 s (step 4) |") != std::string::npos);
+  CHECK(md.find("| big_dt | solver.dt=0.002 | blew-up | no | 0.01 | t = 0.008 s (step 4) |") !=
+        std::string::npos);
   CHECK(json::parse(read_text(sweep / "report.json")) == report);
   fs::remove_all(sweep);
 }
@@ -129,7 +132,8 @@ TEST_CASE("a report is the same file on a rerun but for its timestamp", "[report
   ks::write_report({sweep}, sweep, {"", false});
   CHECK(without_timestamp(read_text(sweep / "report.json"), "\"generated_at\"") ==
         without_timestamp(first_json, "\"generated_at\""));
-  CHECK(without_timestamp(read_text(sweep / "report.md"), "Generated") == without_timestamp(first_md, "Generated"));
+  CHECK(without_timestamp(read_text(sweep / "report.md"), "Generated") ==
+        without_timestamp(first_md, "Generated"));
   fs::remove_all(sweep);
 }
 
@@ -180,7 +184,8 @@ TEST_CASE("a report refuses a folder without summary.json, an unknown baseline a
   REQUIRE_THROWS_WITH(ks::load_run_folders({sweep / "empty"}), Catch::Contains("no summary.json"));
   REQUIRE_THROWS_WITH(ks::build_report(ks::load_run_folders({sweep}), {"zz", false}, sweep),
                       Catch::Contains("--baseline zz: no such run (the runs: a)"));
-  REQUIRE_THROWS_WITH(ks::load_run_folders({sweep, sweep / "runs/a"}), Catch::Contains("two runs are named 'a'"));
+  REQUIRE_THROWS_WITH(ks::load_run_folders({sweep, sweep / "runs/a"}),
+                      Catch::Contains("two runs are named 'a'"));
 
   // The command: exit code 2, a message, and no report written.
   const fs::path log = sweep / "console.log";

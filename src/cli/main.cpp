@@ -129,8 +129,9 @@ int main(int argc, char** argv) {
       std::printf("kickscope render  %s  (%.1f s)\n", render_dir.c_str(), wall);
       std::printf("  frames      %d PNG in %s/frames/, animation run.gif\n", outcome.frames,
                   outcome.folder.string().c_str());
-      std::printf("  kicks       %zu picture(s)%s\n", outcome.kick_pictures.size(),
-                  outcome.kick_pictures.empty() ? "" : (": " + outcome.kick_pictures.front() + "...").c_str());
+      std::printf(
+          "  kicks       %zu picture(s)%s\n", outcome.kick_pictures.size(),
+          outcome.kick_pictures.empty() ? "" : (": " + outcome.kick_pictures.front() + "...").c_str());
       for (const std::string& plot : outcome.plots) std::printf("  plot        %s\n", plot.c_str());
       for (const std::string& note : outcome.notes) std::printf("  note        %s\n", note.c_str());
       return 0;

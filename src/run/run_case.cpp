@@ -275,9 +275,10 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options) {
       series_row(sim, probes.get(), row);
       series.row(row, hash_hex(sim.state_hash()));
     }
-    // A frame at every kick's step too, for the kick pictures of `kickscope render` (it only reads the state).
-    if (kick_found || (frame_interval > 0.0 && (sim.clock().time >= next_frame_time * (1.0 - 1e-12) ||
-                                                blew_up || stop_for_kick))) {
+    // A frame at every kick's step too, for the kick pictures of `kickscope render` (it only reads the
+    // state).
+    if (kick_found || (frame_interval > 0.0 &&
+                       (sim.clock().time >= next_frame_time * (1.0 - 1e-12) || blew_up || stop_for_kick))) {
       write_frame(frames, sim);
       while (frame_interval > 0.0 && next_frame_time <= sim.clock().time * (1.0 + 1e-12))
         next_frame_time += frame_interval;
