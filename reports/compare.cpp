@@ -191,6 +191,13 @@ std::string variant_text(const Json& variant) {
   return text;
 }
 
+// `path` from `base`, both made absolute first: one relative and one absolute path have no lexical relation.
+std::string relative_to(const std::filesystem::path& path, const std::filesystem::path& base) {
+  std::filesystem::path normal = std::filesystem::absolute(path).lexically_normal();
+  if (!normal.has_filename()) normal = normal.parent_path();  // "DIR/" as given: no trailing slash in links
+  return normal.lexically_proximate(std::filesystem::absolute(base).lexically_normal()).generic_string();
+}
+
 std::string utc_timestamp() {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   std::tm utc{};
@@ -234,7 +241,7 @@ Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& optio
     for (const auto& [name, value] : metrics.items()) metric_names.insert(name);
     Json entry = {
         {"name", runs[r].name},
-        {"dir", runs[r].dir.lexically_proximate(out_dir).generic_string()},
+        {"dir", relative_to(runs[r].dir, out_dir)},
         {"case", s.value("case", "")},
         {"status", status},
         {"survived", status == "completed" && time >= end_time * (1.0 - 1e-9)},
