@@ -10,6 +10,7 @@
 #include <iterator>
 #include <string>
 
+#include "image_files.h"
 #include "io/frames_hdf5.h"
 #include "reports/render.h"
 #include "reports/report_error.h"
@@ -19,50 +20,6 @@
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-namespace {
-
-std::string read_bytes(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-std::uint32_t big_endian_32(const std::string& bytes, std::size_t at) {
-  std::uint32_t value = 0;
-  for (std::size_t i = 0; i < 4; ++i) value = value << 8 | static_cast<unsigned char>(bytes[at + i]);
-  return value;
-}
-
-struct Size {
-  std::uint32_t width = 0, height = 0;
-  bool operator==(const Size&) const = default;
-};
-
-// A PNG's size from its IHDR chunk, which must come first after the signature.
-Size png_size(const fs::path& file) {
-  const std::string bytes = read_bytes(file);
-  INFO(file.string());
-  REQUIRE(bytes.size() > 33);
-  REQUIRE(bytes.substr(0, 8) == std::string("\x89PNG\r\n\x1a\n", 8));
-  REQUIRE(bytes.substr(12, 4) == "IHDR");
-  return {big_endian_32(bytes, 16), big_endian_32(bytes, 20)};
-}
-
-// A GIF89a's logical screen size (little-endian), and how many image descriptors (0x2c after a block) follow.
-Size gif_size(const fs::path& file) {
-  const std::string bytes = read_bytes(file);
-  INFO(file.string());
-  REQUIRE(bytes.size() > 13);
-  REQUIRE(bytes.substr(0, 6) == "GIF89a");
-  REQUIRE(static_cast<unsigned char>(bytes.back()) == 0x3b);  // the trailer: the file was finished
-  auto little = [&](std::size_t at) {
-    return static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at]) |
-                                      static_cast<unsigned char>(bytes[at + 1]) << 8);
-  };
-  return {little(6), little(8)};
-}
-
-}  // namespace
 
 TEST_CASE("render draws every frame, the GIF, each kick with its frame, and the plots, as valid images",
           "[render]") {
@@ -93,19 +50,20 @@ TEST_CASE("render draws every frame, the GIF, each kick with its frame, and the 
   CHECK(outcome.kick_pictures.size() == kick_steps.size());
   CHECK(outcome.notes.empty());
   // The box is 480 px wide; margins (16 each side), the colour bar's gap, bar and labels (14 + 16 + 78).
-  const Size frame = png_size(run / "render/frames/frame-000000000.png");
+  const ks_test::ImageSize frame = ks_test::png_size(run / "render/frames/frame-000000000.png");
   CHECK(frame.width == 16 + 480 + 14 + 16 + 78);
   CHECK(frame.height > 300);
   for (const std::int64_t step : reader.steps()) {
     char name[64];
     std::snprintf(name, sizeof name, "frame-%09lld.png", static_cast<long long>(step));
-    CHECK(png_size(run / "render/frames" / name) == frame);
+    CHECK(ks_test::png_size(run / "render/frames" / name) == frame);
   }
-  for (const std::string& kick : outcome.kick_pictures) CHECK(png_size(run / "render" / kick) == frame);
-  CHECK(gif_size(run / "render/run.gif") == frame);
+  for (const std::string& kick : outcome.kick_pictures)
+    CHECK(ks_test::png_size(run / "render" / kick) == frame);
+  CHECK(ks_test::gif_size(run / "render/run.gif") == frame);
   CHECK(outcome.plots == std::vector<std::string>{"energy.png", "pressure_depth.png"});
-  CHECK(png_size(run / "render/energy.png").width > 400);
-  CHECK(png_size(run / "render/pressure_depth.png").width > 400);
+  CHECK(ks_test::png_size(run / "render/energy.png").width > 400);
+  CHECK(ks_test::png_size(run / "render/pressure_depth.png").width > 400);
   fs::remove_all(run);
 }
 

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <string>
 
+#include "image_files.h"
 #include "reports/compare.h"
 #include "reports/render.h"
 #include "reports/report_error.h"
@@ -172,6 +173,10 @@ TEST_CASE("the Pareto set of wall time against an error holds the survivors no o
   CHECK(report["runs"][1]["against_baseline"]["hydrostatic_error_late"]["verdict"] == "better");
   CHECK(report["runs"][0]["variant"] == json{{"solver.kernel", "linear"}});
   CHECK(report["baseline"]["rule"] == "given (--baseline)");
+
+  // The same runs through matplotlib: one panel an error some run has (two), side by side.
+  ks::write_report({sweep}, sweep, {"c", true});
+  CHECK(ks_test::png_size(sweep / "speed_error.png").width > 2 * 400);
   fs::remove_all(sweep);
 }
 

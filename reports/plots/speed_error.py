@@ -12,8 +12,9 @@ from plot_common import plt, save
 def main(report_json, out_png):
     with open(report_json) as f:
         report = json.load(f)
-    # Without an error metric in the runs, time survived is the one measure of quality left.
-    metrics = report["error_metrics"] or ["time_survived"]
+    # A panel for each error some run has; without one, time survived is the one measure of quality left.
+    metrics = [m for m in report["error_metrics"]
+               if any(run["metrics"].get(m) is not None for run in report["runs"])] or ["time_survived"]
     runs = {run["name"]: run for run in report["runs"]}
     figure, panels = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4.4), layout="constrained",
                                   squeeze=False)
@@ -40,10 +41,13 @@ def main(report_json, out_png):
                 for p in points:
                     axes.annotate(f"h = {p['cell_size']:g} m", (p["wall_seconds"], p[metric]), fontsize=6,
                                   xytext=(3, -9), textcoords="offset points", color="grey")
-        positive = [runs[n]["metrics"].get(metric) for n in runs]
-        positive = [v for v in positive if v is not None]
-        if positive and min(positive) > 0 and max(positive) / min(positive) > 20:
-            axes.set_yscale("log")
+        # Logarithmic where the values span more than a decade and a bit: cost and error across
+        # resolutions fall as powers of the cell size.
+        for values, set_scale in (([r["metrics"].get(metric) for r in runs.values()], axes.set_yscale),
+                                  ([r["metrics"].get("wall_seconds") for r in runs.values()], axes.set_xscale)):
+            values = [v for v in values if v is not None]
+            if values and min(values) > 0 and max(values) / min(values) > 20:
+                set_scale("log")
         unit = report["metrics"].get(metric, {}).get("unit", "")
         axes.set_xlabel("wall time (s)")
         axes.set_ylabel(metric + (f" ({unit})" if unit and unit != "1" else ""))
