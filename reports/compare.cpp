@@ -6,9 +6,11 @@
 #include <chrono>
 #include <ctime>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
+#include <tuple>
 
 #include "core/errors.h"
 #include "io/summary.h"
@@ -67,15 +69,16 @@ std::size_t central_run(const std::vector<Flat>& scenes) {
   std::set<std::string> paths;
   for (const Flat& scene : scenes)
     for (const auto& [path, value] : scene) paths.insert(path);
+  auto value_key = [](const Flat& scene, const std::string& path) {
+    return scene.count(path) ? scene.at(path).dump() : std::string("<absent>");
+  };
   for (const Flat& scene : scenes)
-    for (const std::string& path : paths)
-      ++occurrences[path][scene.count(path) ? scene.at(path).dump() : "<absent>"];
+    for (const std::string& path : paths) ++occurrences[path][value_key(scene, path)];
   std::size_t best = 0, best_differences = std::numeric_limits<std::size_t>::max();
   for (std::size_t r = 0; r < scenes.size(); ++r) {
     std::size_t differences = 0;
     for (const std::string& path : paths)
-      differences +=
-          scenes.size() - occurrences[path][scenes[r].count(path) ? scenes[r].at(path).dump() : "<absent>"];
+      differences += scenes.size() - occurrences[path][value_key(scenes[r], path)];
     if (differences < best_differences) best = r, best_differences = differences;
   }
   return best;
@@ -133,10 +136,10 @@ Json pareto_set(const Json& runs, const std::string& metric) {
     const auto wall = number(run["metrics"], "wall_seconds"), error = number(run["metrics"], metric);
     if (run["survived"].get<bool>() && wall && error) points.push_back({run["name"], *wall, *error});
   }
-  Json set = Json::array();
   std::sort(points.begin(), points.end(), [](const Point& a, const Point& b) {
     return std::tie(a.wall, a.error, a.run) < std::tie(b.wall, b.error, b.run);
   });
+  Json set = Json::array();
   for (const Point& p : points) {
     const bool dominated = std::any_of(points.begin(), points.end(), [&](const Point& q) {
       return q.wall <= p.wall && q.error <= p.error && (q.wall < p.wall || q.error < p.error);
@@ -183,7 +186,7 @@ std::string format_value(const Json& value) {
 
 // A variant as the --set arguments that make it from the baseline.
 std::string variant_text(const Json& variant) {
-  if (variant.empty()) return "(baseline)";
+  if (variant.empty()) return "(the baseline's)";
   std::string text;
   for (const auto& [path, value] : variant.items())
     text += fmt::format("{}{}={}", text.empty() ? "" : " ", path,

@@ -15,11 +15,18 @@ nlohmann::json read_run_summary(const std::filesystem::path& run_dir) {
   if (!in)
     throw ReportInputError(
         fmt::format("{}: no summary.json (expected a run folder of `kickscope run`)", run_dir.string()));
+  nlohmann::json summary;
   try {
-    return nlohmann::json::parse(in);
+    summary = nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& error) {
     throw ReportInputError(fmt::format("{}: not JSON: {}", file.string(), error.what()));
   }
+  // What every report and picture reads without looking twice.
+  if (!summary.is_object() || !summary.contains("scene") || !summary["scene"].is_object() ||
+      !summary["scene"].contains("domain") || !summary.contains("status") || !summary["status"].is_string())
+    throw ReportInputError(
+        fmt::format("{}: expected a run's summary with `scene` (with `domain`) and `status`", file.string()));
+  return summary;
 }
 
 std::vector<RunFolder> load_run_folders(const std::vector<std::filesystem::path>& paths) {

@@ -187,6 +187,10 @@ TEST_CASE("a report refuses a folder without summary.json, an unknown baseline a
   fs::create_directories(sweep / "empty");
   REQUIRE_THROWS_AS(ks::load_run_folders({sweep / "empty"}), ks::ReportInputError);
   REQUIRE_THROWS_WITH(ks::load_run_folders({sweep / "empty"}), Catch::Contains("no summary.json"));
+  fs::create_directories(sweep / "not_a_run");
+  std::ofstream(sweep / "not_a_run" / "summary.json") << R"({"status": "completed"})";
+  REQUIRE_THROWS_WITH(ks::load_run_folders({sweep / "not_a_run"}),
+                      Catch::Contains("expected a run's summary with `scene`"));
   REQUIRE_THROWS_WITH(ks::build_report(ks::load_run_folders({sweep}), {"zz", false}, sweep),
                       Catch::Contains("--baseline zz: no such run (the runs: a)"));
   REQUIRE_THROWS_WITH(ks::load_run_folders({sweep, sweep / "runs/a"}),
