@@ -31,19 +31,19 @@ struct SceneFacts {
   double cell_size, particle_spacing, density, gravity, column_height;
 };
 
-SceneFacts scene_facts(const nlohmann::json& scene, const std::filesystem::path& run_dir) {
+SceneFacts scene_facts(nlohmann::json& scene, const std::filesystem::path& run_dir) {
   if (scene["domain"]["size"].size() != 2)
     throw ReportInputError(fmt::format("{}: kickscope render draws 2D runs; this one is {}D",
                                        run_dir.string(), scene["domain"]["size"].size()));
   SceneFacts facts;
   facts.domain_size = {scene["domain"]["size"][0].get<double>(), scene["domain"]["size"][1].get<double>()};
   facts.cell_size = scene["domain"]["cell_size"];
-  const nlohmann::json& body = scene["bodies"][0];
+  nlohmann::json& body = scene["bodies"][0];
   facts.particle_spacing = facts.cell_size / body["particles_per_cell"].get<double>();
   facts.density = scene["materials"][body["material"].get<std::string>()]["density"];
   facts.gravity = std::hypot(scene["gravity"][0].get<double>(), scene["gravity"][1].get<double>());
   facts.column_height = 0.0;  // H, the top of the highest body: rho0 g H is the hydrostatic scale
-  for (const nlohmann::json& b : scene["bodies"])
+  for (nlohmann::json& b : scene["bodies"])
     facts.column_height = std::max(facts.column_height, b["max"][1].get<double>());
   return facts;
 }
@@ -140,11 +140,12 @@ void write_pressure_depth(const Frame& frame, const SceneFacts& facts, const std
 }  // namespace
 
 RenderOutcome render_run(const std::filesystem::path& run_dir, const RenderOptions& options) {
-  const nlohmann::json summary = read_run_summary(run_dir);
-  const nlohmann::json& scene = summary["scene"];
+  // Not const: a key a summary lacks then reads as null and fails as a type error, where a const
+  // operator[] would be undefined behaviour.
+  nlohmann::json summary = read_run_summary(run_dir);
+  nlohmann::json& scene = summary["scene"];
   const SceneFacts facts = scene_facts(scene, run_dir);
-  const std::string frames_file = summary["outputs"].value("frames", "");
-  if (frames_file.empty() || !std::filesystem::exists(run_dir / "frames.h5"))
+  if (summary["outputs"].value("frames", "").empty() || !std::filesystem::exists(run_dir / "frames.h5"))
     throw ReportInputError(fmt::format("{}: no frames.h5 (the run wrote no frames: output.frame_interval 0?)",
                                        run_dir.string()));
   const FrameReader reader(run_dir / "frames.h5");
