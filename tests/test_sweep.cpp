@@ -180,6 +180,11 @@ TEST_CASE("a sweep on two jobs runs every combination as kickscope run would, an
     CHECK(summary["scene"]["solver"]["transfer"] == run["variant"]["solver.transfer"]);
     CHECK(summary["threads"] == 1);
   }
+  // Its end is kickscope compare's report of the four runs.
+  const json report = read_json(out / "report.json");
+  CHECK(report["format"] == "kickscope-report");
+  CHECK(report["runs"].size() == 4);
+  CHECK(fs::exists(out / "report.md"));
   // The first run is the one `kickscope run` makes with the same --set values: same state hash.
   const json& run0 = index["runs"][0];
   CHECK(run0["name"] == "0_transfer-apic_kernel-bspline2");

@@ -18,6 +18,10 @@ struct SweepOptions {
 // Returns the exit code: 0 when every run wrote its summary (whatever the physics did), 1 when a run
 // failed. Throws IoError when the index cannot be written.
 int run_sweep(const SweepMatrix& matrix, const SweepOptions& options);
+class SweepIndex;
+// The end of a sweep, local or under MPI: the index written, report.json and report.md of the runs that
+// have a summary (`kickscope compare`'s), the closing line; returns the exit code.
+int finish_sweep(SweepIndex& index, const SweepOptions& options);
 // The same under mpirun: call from every rank; MPI is initialised and finalised inside. Rank 0 returns
 // the sweep's exit code, the others 0.
 int run_sweep_mpi(const SweepMatrix& matrix, const SweepOptions& options);

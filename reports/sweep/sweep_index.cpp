@@ -138,6 +138,10 @@ int SweepIndex::exit_code() const {
   return count("failed") > 0 ? 1 : 0;
 }
 
+std::size_t SweepIndex::summaries() const {
+  return count("completed") + count("kicked") + count("blew-up");
+}
+
 std::string SweepIndex::closing_line() const {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   return fmt::format(

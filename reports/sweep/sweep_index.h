@@ -32,6 +32,8 @@ class SweepIndex {
   std::string progress(int parallel_runs) const;
   // 0 when every run has a summary, 1 when some failed (ARCHITECTURE.md exit codes).
   int exit_code() const;
+  // How many runs have a summary.json (finished now or reused).
+  std::size_t summaries() const;
   std::string closing_line() const;
 
  private:

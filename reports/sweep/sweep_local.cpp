@@ -38,9 +38,7 @@ int run_sweep(const SweepMatrix& matrix, const SweepOptions& options) {
     if (!any_finished) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   progress.finish();
-  index.write(true);
-  std::fputs(index.closing_line().c_str(), stdout);
-  return index.exit_code();
+  return finish_sweep(index, options);
 }
 
 }  // namespace ks

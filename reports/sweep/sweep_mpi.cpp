@@ -54,9 +54,7 @@ int coordinate(const SweepMatrix& matrix, const SweepOptions& options, int ranks
     MPI_Send(&work, 1, MPI_INT, status.MPI_SOURCE, kWorkTag, MPI_COMM_WORLD);
   }
   progress.finish();
-  index.write(true);
-  std::fputs(index.closing_line().c_str(), stdout);
-  return index.exit_code();
+  return finish_sweep(index, options);
 }
 
 void work(const SweepMatrix& matrix, const SweepOptions& options) {
