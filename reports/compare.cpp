@@ -269,6 +269,13 @@ Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& optio
     if (info.is_error) errors.push_back(name);
   }
   Json primary = nullptr;
+  // A case's own reference (experiment or analysis) first when every run has it: it is what the case is
+  // there to measure.
+  for (const char* reference : {"surge_front_error", "oscillation_period_error"})
+    if (primary.is_null() && std::all_of(entries.begin(), entries.end(), [&](const Json& run) {
+          return number(run["metrics"], reference).has_value();
+        }))
+      primary = reference;
   for (const char* preferred : {"hydrostatic_error_late", "energy_budget_error", "checkerboard_index_late"})
     if (primary.is_null() && std::any_of(entries.begin(), entries.end(), [&](const Json& run) {
           return number(run["metrics"], preferred).has_value();

@@ -207,3 +207,18 @@ TEST_CASE("a report refuses a folder without summary.json, an unknown baseline a
   CHECK_FALSE(fs::exists(sweep / "empty" / "report.json"));
   fs::remove_all(sweep);
 }
+
+TEST_CASE("a report ranks by the case's own reference error when every run has it", "[report]") {
+  const fs::path sweep = fresh_folder("kickscope-report-reference");
+  fake_run(sweep, "a", "linear", 1.0, 0.1);
+  fake_run(sweep, "b", "gimp", 2.0, 0.2);
+  for (const auto& [name, front_error] : {std::pair{"a", 0.4}, std::pair{"b", 0.3}}) {
+    json summary = json::parse(read_text(sweep / "runs" / name / "summary.json"));
+    summary["metrics"]["surge_front_error"] = front_error;
+    std::ofstream(sweep / "runs" / name / "summary.json") << summary.dump();
+  }
+  const json report = ks::build_report(ks::load_run_folders({sweep}), {"a", false}, sweep);
+  CHECK(report["primary_error"] == "surge_front_error");
+  CHECK(names(report["ranking"]) == std::vector<std::string>{"b", "a"});
+  fs::remove_all(sweep);
+}

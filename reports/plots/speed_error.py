@@ -18,8 +18,11 @@ def main(report_json, out_png):
     runs = {run["name"]: run for run in report["runs"]}
     figure, panels = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4.4), layout="constrained",
                                   squeeze=False)
+    # With many runs, full names only for the Pareto set; the others by their sweep number ("07_...").
+    crowded = len(report["runs"]) > 8
     for axes, metric in zip(panels[0], metrics):
         drawn = False
+        on_front = {p["run"] for p in report["pareto"].get(metric, [])}
         for run in report["runs"]:
             wall, error = run["metrics"].get("wall_seconds"), run["metrics"].get(metric)
             if wall is None or error is None:
@@ -28,7 +31,8 @@ def main(report_json, out_png):
             survived = run["survived"]
             axes.scatter([wall], [error], s=28, color="tab:blue" if survived else "none",
                          edgecolors="tab:blue" if survived else "tab:red", linewidths=1.2)
-            axes.annotate(run["name"], (wall, error), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            label = run["name"] if not crowded or run["name"] in on_front else run["name"].split("_")[0]
+            axes.annotate(label, (wall, error), fontsize=7, xytext=(3, 3), textcoords="offset points")
         front = report["pareto"].get(metric, [])
         if front:
             axes.plot([p["wall_seconds"] for p in front], [p[metric] for p in front], color="tab:green",
@@ -56,7 +60,8 @@ def main(report_json, out_png):
         if front:
             axes.legend(fontsize=8)
     figure.suptitle(f"{len(report['runs'])} runs, baseline {report['baseline']['run']}; "
-                    "hollow red: did not survive", fontsize=9)
+                    "hollow red: did not survive" + ("; the Pareto set named, other runs by number" if crowded else ""),
+                    fontsize=9)
     save(figure, out_png)
 
 
