@@ -16,3 +16,6 @@ target_link_libraries(kickscope_reports PUBLIC kickscope_run PRIVATE PkgConfig::
 # The matplotlib scripts run from the source tree, where the build finds them.
 target_compile_definitions(kickscope_reports PRIVATE KICKSCOPE_PLOTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")
 add_subdirectory(sweep)
+# kickscope check: the regression expectations of cases/regression/, run as the sweep runs its runs.
+add_library(kickscope_check check.cpp)
+target_link_libraries(kickscope_check PUBLIC kickscope_sweep)

@@ -19,4 +19,4 @@ add_library(kickscope_run run/run_case.cpp)
 target_link_libraries(kickscope_run PUBLIC kickscope_engine kickscope_probes)
 
 add_executable(kickscope cli/main.cpp)
-target_link_libraries(kickscope PRIVATE kickscope_replay kickscope_reports kickscope_sweep CLI11::CLI11)
+target_link_libraries(kickscope PRIVATE kickscope_replay kickscope_reports kickscope_sweep kickscope_check CLI11::CLI11)

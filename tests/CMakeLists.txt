@@ -19,8 +19,10 @@ add_executable(kickscope_tests
   test_sweep.cpp
   test_report.cpp
   test_render.cpp
+  test_check.cpp
 )
-target_link_libraries(kickscope_tests PRIVATE kickscope_replay kickscope_reports kickscope_sweep Catch2::Catch2)
+target_link_libraries(kickscope_tests PRIVATE kickscope_replay kickscope_reports kickscope_sweep kickscope_check
+                      Catch2::Catch2)
 target_compile_definitions(kickscope_tests PRIVATE
   KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KICKSCOPE_BINARY="$<TARGET_FILE:kickscope>"
   KICKSCOPE_MPIEXEC="${MPIEXEC_EXECUTABLE}")

@@ -91,6 +91,8 @@ std::vector<json> read_excludes(const json& document, const std::vector<Axis>& a
   return excludes;
 }
 
+}  // namespace
+
 json read_document(const std::filesystem::path& file) {
   constexpr const char* kReadable = "a readable JSON file";
   std::ifstream stream(file);
@@ -102,7 +104,12 @@ json read_document(const std::filesystem::path& file) {
   }
 }
 
-}  // namespace
+std::vector<std::string> set_assignments(const json& set, const std::string& at) {
+  require(set.is_object(), at, "an object {\"scene field path\": value}", set);
+  std::vector<std::string> assignments;
+  for (const auto& entry : set.items()) assignments.push_back(assignment(entry.key(), entry.value()));
+  return assignments;
+}
 
 std::string scene_key(const json& resolved_scene) {
   const std::string text = resolved_scene.dump();
@@ -129,13 +136,8 @@ SweepMatrix load_sweep_matrix(const std::filesystem::path& file) {
   require(std::filesystem::is_regular_file(matrix.case_file), "case",
           "an existing scene file, relative to the matrix's folder", matrix.case_file.string());
 
-  std::vector<std::string> shared;
-  if (document.contains("set")) {
-    require(document["set"].is_object(), "set", "an object {\"scene field path\": value} for every run",
-            document["set"]);
-    for (const auto& entry : document["set"].items())
-      shared.push_back(assignment(entry.key(), entry.value()));
-  }
+  const std::vector<std::string> shared =
+      document.contains("set") ? set_assignments(document["set"], "set") : std::vector<std::string>{};
   const std::vector<Axis> axes = read_axes(document.contains("axes") ? document["axes"] : json("missing"));
   const std::vector<json> excludes = read_excludes(document, axes);
 

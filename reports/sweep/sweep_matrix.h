@@ -27,6 +27,12 @@ struct SweepMatrix {
 
 SweepMatrix load_sweep_matrix(const std::filesystem::path& file);
 
+// A JSON file, or SceneError naming the file.
+nlohmann::json read_document(const std::filesystem::path& file);
+// A `set` object {"scene field path": value} as `kickscope run --set` assignments (SceneError at `at`
+// when it is not an object).
+std::vector<std::string> set_assignments(const nlohmann::json& set, const std::string& at);
+
 // What identifies a run's outcome: xxHash3 of the resolved scene's JSON text (16 hex digits). A run
 // folder whose summary.json has a scene with this key holds this run's result.
 std::string scene_key(const nlohmann::json& resolved_scene);

@@ -10,6 +10,7 @@
 
 #include "core/errors.h"
 #include "replay/replay.h"
+#include "reports/check.h"
 #include "reports/compare.h"
 #include "reports/render.h"
 #include "reports/report_error.h"
@@ -121,6 +122,17 @@ int main(int argc, char** argv) {
   render->add_option("dir", render_dir, "the run's output folder")->required();
   render->add_flag("--no-plots", render_no_plots, "skip energy.png and pressure_depth.png (matplotlib)");
 
+  std::vector<std::string> check_paths = {"cases/regression"};
+  ks::CheckOptions check_options;
+  check_options.out_dir = "runs/check";
+  CLI::App* check = app.add_subcommand(
+      "check", "run the regression expectations (cases/regression/) and judge them; exit 1 on a regression");
+  check->add_option("paths", check_paths, "expectation files or folders (default: cases/regression)");
+  check->add_option("--tier", check_options.tier, "short (CI) or full")->check(CLI::IsMember({"short", "full"}));
+  check->add_option("--jobs", check_options.jobs, "runs at a time")->check(CLI::Range(1, 4096));
+  check->add_option("--threads", check_options.threads, "OpenMP threads of each run")->check(CLI::Range(1, 256));
+  check->add_option("--out", check_options.out_dir, "where the runs go (default: runs/check)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -210,6 +222,18 @@ int main(int argc, char** argv) {
                   report["status"].get<std::string>().c_str(), replay_dir.c_str(),
                   report["outputs"]["folder"].get<std::string>().c_str());
       return 0;
+    });
+  }
+  if (check->parsed()) {
+    return exit_code_of([&] {
+      std::vector<std::filesystem::path> paths(check_paths.begin(), check_paths.end());
+      for (const std::filesystem::path& path : paths)
+        if (!std::filesystem::exists(path))
+          throw ks::SceneError("paths", "expectation files or folders (cases/regression/)", path.string());
+      std::vector<ks::Expectation> expectations;  // every one validated before anything runs
+      for (const std::filesystem::path& file : ks::expectation_files(paths))
+        expectations.push_back(ks::load_expectation(file));
+      return ks::run_check(expectations, check_options);
     });
   }
   if (sweep->parsed()) {
