@@ -1,15 +1,11 @@
 #include "reports/check.h"
 
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <fstream>
-#include <map>
 #include <optional>
-#include <thread>
 
 #include "core/errors.h"
 #include "io/summary.h"
@@ -22,17 +18,6 @@ namespace {
 
 using nlohmann::json;
 
-void require(bool accepted, const std::string& path, const std::string& expected, const json& found) {
-  if (!accepted) throw SceneError(path, expected, found.is_string() ? found.get<std::string>() : found.dump());
-}
-
-void require_keys(const json& object, const std::string& at, const std::vector<std::string>& keys) {
-  for (const auto& entry : object.items())
-    require(std::find(keys.begin(), keys.end(), entry.key()) != keys.end(),
-            at.empty() ? entry.key() : at + "." + entry.key(),
-            fmt::format("a known key (one of: {})", fmt::join(keys, ", ")), json(entry.key()));
-}
-
 // A [min, max] window of numbers (either may be null: unbounded).
 void require_window(const json& window, const std::string& at) {
   require(window.is_array() && window.size() == 2 &&
@@ -42,7 +27,7 @@ void require_window(const json& window, const std::string& at) {
 
 void validate_expect(const json& expect) {
   require(expect.is_object(), "expect", "an object with status, kick and metrics", expect);
-  require_keys(expect, "expect", {"status", "kick", "metrics"});
+  require_known_keys(expect, "expect", {"status", "kick", "metrics"});
   if (expect.contains("status")) {
     const json& status = expect["status"];
     const bool strings = status.is_string() ||
@@ -55,7 +40,7 @@ void validate_expect(const json& expect) {
     require(kick.is_boolean() || kick.is_object(), "expect.kick",
             "false (no kick), true (some kick) or {step, time, hallmark}", kick);
     if (kick.is_object()) {
-      require_keys(kick, "expect.kick", {"step", "time", "hallmark"});
+      require_known_keys(kick, "expect.kick", {"step", "time", "hallmark"});
       for (const char* window : {"step", "time"})
         if (kick.contains(window)) require_window(kick[window], std::string("expect.kick.") + window);
       if (kick.contains("hallmark"))
@@ -95,7 +80,7 @@ Expectation load_expectation(const std::filesystem::path& file) {
   const json document = read_document(file);
   try {
     require(document.is_object(), "", "an expectation object", document);
-    require_keys(document, "", {"name", "description", "case", "set", "tier", "expect"});
+    require_known_keys(document, "", {"name", "description", "case", "set", "tier", "expect"});
     Expectation e;
     e.file = file;
     e.name = document.value("name", file.stem().string());
@@ -184,27 +169,15 @@ int run_check(const std::vector<Expectation>& all, const CheckOptions& options) 
     runs[k].name = chosen[k]->name;
     runs[k].overrides = chosen[k]->overrides;
   }
-  std::map<std::size_t, RunProcess> running;
+  std::vector<std::size_t> order(chosen.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::vector<std::optional<RunProcessOutcome>> outcomes(chosen.size());
-  std::size_t next = 0, done = 0;
-  while (done < chosen.size()) {
-    while (next < chosen.size() && static_cast<int>(running.size()) < options.jobs) {
-      running.emplace(next, RunProcess(matrices[next], runs[next], options.out_dir / chosen[next]->name,
-                                       options.threads));
-      ++next;
-    }
-    bool any = false;
-    for (auto it = running.begin(); it != running.end();) {
-      if (auto outcome = it->second.poll()) {
-        outcomes[it->first] = outcome;
-        it = running.erase(it);
-        ++done, any = true;
-      } else {
-        ++it;
-      }
-    }
-    if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  run_children(
+      order, options.jobs,
+      [&](std::size_t k) {
+        return RunProcess(matrices[k], runs[k], options.out_dir / chosen[k]->name, options.threads);
+      },
+      [&](std::size_t k, const RunProcessOutcome& outcome) { outcomes[k] = outcome; }, [](bool) {});
 
   json results = json::array();
   int failures = 0;

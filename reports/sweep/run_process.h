@@ -7,7 +7,10 @@
 
 #include <chrono>
 #include <filesystem>
+#include <map>
 #include <optional>
+#include <thread>
+#include <vector>
 
 #include "reports/sweep/sweep_matrix.h"
 
@@ -36,5 +39,30 @@ class RunProcess {
   pid_t pid_;
   std::chrono::steady_clock::time_point start_;
 };
+
+// Runs the child `start(k)` returns for each k of `order`, at most `jobs` at a time, the next started as
+// soon as one ends; `finished(k, outcome)` as each ends, `after_poll(any_finished)` after every look.
+template <class Start, class Finished, class AfterPoll>
+void run_children(const std::vector<std::size_t>& order, int jobs, Start&& start, Finished&& finished,
+                  AfterPoll&& after_poll) {
+  std::map<std::size_t, RunProcess> running;
+  auto next = order.begin();
+  while (next != order.end() || !running.empty()) {
+    for (; next != order.end() && static_cast<int>(running.size()) < jobs; ++next)
+      running.emplace(*next, start(*next));
+    bool any_finished = false;
+    for (auto it = running.begin(); it != running.end();) {
+      if (const auto outcome = it->second.poll()) {
+        finished(it->first, *outcome);
+        it = running.erase(it);
+        any_finished = true;
+      } else {
+        ++it;
+      }
+    }
+    after_poll(any_finished);
+    if (!any_finished) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
 
 }  // namespace ks

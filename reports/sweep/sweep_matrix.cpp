@@ -11,13 +11,21 @@
 #include "scene/scene.h"
 
 namespace ks {
+
+void require(bool accepted, const std::string& path, const std::string& expected, const nlohmann::json& found) {
+  if (!accepted) throw SceneError(path, expected, found.dump());
+}
+
+void require_known_keys(const nlohmann::json& object, const std::string& at, const std::vector<std::string>& keys) {
+  for (const auto& entry : object.items())
+    require(std::find(keys.begin(), keys.end(), entry.key()) != keys.end(),
+            at.empty() ? entry.key() : at + "." + entry.key(),
+            fmt::format("a known key (one of: {})", fmt::join(keys, ", ")), entry.key());
+}
+
 namespace {
 
 using nlohmann::json;
-
-void require(bool accepted, const std::string& path, const std::string& expected, const json& found) {
-  if (!accepted) throw SceneError(path, expected, found.dump());
-}
 
 const std::vector<std::string> kMatrixKeys = {"name", "description", "case", "set", "axes", "exclude"};
 
@@ -47,9 +55,7 @@ std::vector<Axis> read_axes(const json& axes) {
     const std::string at = fmt::format("axes[{}]", a);
     const json& axis = axes[a];
     require(axis.is_object(), at, "an object {\"path\": ..., \"values\": [...]}", axis);
-    for (const auto& entry : axis.items())
-      require(entry.key() == "path" || entry.key() == "values", at + "." + entry.key(),
-              "a known key (one of: path, values)", entry.key());
+    require_known_keys(axis, at, {"path", "values"});
     require(axis.contains("path") && axis["path"].is_string() && !axis["path"].get<std::string>().empty(),
             at + ".path", "a scene field path such as solver.kernel",
             axis.contains("path") ? axis["path"] : json("missing"));
@@ -124,9 +130,7 @@ SweepMatrix load_sweep_matrix(const std::filesystem::path& file) {
   matrix.document = read_document(file);
   const json& document = matrix.document;
   require(document.is_object(), "", "a sweep matrix object", document);
-  for (const auto& entry : document.items())
-    require(std::find(kMatrixKeys.begin(), kMatrixKeys.end(), entry.key()) != kMatrixKeys.end(), entry.key(),
-            fmt::format("a known key (one of: {})", fmt::join(kMatrixKeys, ", ")), entry.key());
+  require_known_keys(document, "", kMatrixKeys);
   for (const char* text : {"name", "description"})
     if (document.contains(text)) require(document[text].is_string(), text, "a string", document[text]);
   require(document.contains("case") && document["case"].is_string(), "case",
