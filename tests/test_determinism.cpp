@@ -98,7 +98,7 @@ TEST_CASE("the dam break is bit-identical at every step on 1 and 2 threads, and 
 
 TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 threads", "[determinism]") {
   // Each variant runs its own stage code: FLIP's subtraction, XPIC's extra G2P/P2G passes, MUSL's remap,
-  // USF's early strain update of a full F, the cell-J and nodal-pressure passes, the GIMP stencil. 0.1 s,
+  // USF's early strain update of a full F, the cell-J, packing and nodal-pressure passes, the GIMP stencil. 0.1 s,
   // about 500 steps, is past the first re-sorts and into the collapse.
   const Variant variant = GENERATE(values<Variant>({
       {"flip", {"solver.transfer=flip"}},
@@ -106,6 +106,7 @@ TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 thread
       {"musl", {"solver.scheme=musl"}},
       {"usf with F", {"solver.scheme=usf", "solver.deformation=F"}},
       {"cell_J", {"solver.stabilization=cell_J"}},
+      {"cell_J with the packing correction", {"solver.stabilization=cell_J", "solver.packing_correction=0.5"}},
       {"pressure_smoothing", {"solver.stabilization=pressure_smoothing"}},
       {"gimp", {"solver.kernel=gimp"}},
   }));

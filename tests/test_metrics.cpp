@@ -60,6 +60,9 @@ TEST_CASE("still water's late hydrostatic error and checkerboard index are near 
   REQUIRE(still["late_samples"].get<int>() >= 2);
   CHECK(still["hydrostatic_error_late"].get<double>() < 2e-3);
   CHECK(still["checkerboard_index_late"].get<double>() < 5e-3);
+  // At rest the dynamic column weight is the static one; the lattice fills the space its volumes say.
+  CHECK(still["hydrostatic_error_dynamic_late"].get<double>() < 2e-3);
+  CHECK(still["packing_overfill_late"].get<double>() < 1e-6);
   CHECK(still["energy_budget_error"].get<double>() < 1e-6);
   CHECK(still["time_survived"].get<double>() == Approx(0.05));
   // The same measure on a dam break 0.05 s after release, far from rest: the column-weight reference
@@ -67,6 +70,21 @@ TEST_CASE("still water's late hydrostatic error and checkerboard index are near 
   const nlohmann::json falling = metrics_of_run(ks::load_scene(case_path("dam_break"), {"end_time=0.05"}));
   INFO(falling.dump());
   CHECK(falling["hydrostatic_error_late"].get<double>() > 50 * still["hydrostatic_error_late"].get<double>());
+}
+
+TEST_CASE("the dynamic column weight holds where the static one fails: a column oscillating on its spring",
+          "[metrics]") {
+  SingleThread one;
+  // Released stress-free, the column falls onto its own compression and rings about equilibrium: its
+  // pressures are off the static column weight by the accelerations, which the dynamic column weight
+  // counts (a 1D column has no side tractions, so the balance is exact but for the discretisation).
+  const nlohmann::json column = metrics_of_run(ks::load_scene(case_path("column_oscillation")));
+  INFO(column.dump());
+  REQUIRE(column["late_samples"].get<int>() >= 2);
+  const double static_error = column["hydrostatic_error_late"].get<double>();
+  const double dynamic_error = column["hydrostatic_error_dynamic_late"].get<double>();
+  CHECK(static_error > 0.05);
+  CHECK(dynamic_error < 0.1 * static_error);
 }
 
 TEST_CASE("the checkerboard index is 0 for a constant pressure and the amplitude for a particle checkerboard",

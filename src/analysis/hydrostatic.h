@@ -7,6 +7,11 @@
 // sharp step, two particles side by side in a column would be counted one above the other and the
 // reference itself would be off by +-m g / (2 h^(d-1)), rho0 g h / 8 for 2 x 2 particles per cell.
 // Exact for fluid at rest in layers; the vertical axis is the last one.
+//
+// In motion the same balance holds for the fluid above the particle with each mass weighing
+// m_q (|g| + a_q) instead of m_q |g|, a_q its upward acceleration (side tractions of an inviscid fluid
+// are horizontal): `vertical_load` gives |g| + a_q per particle, the dynamic column weight that a slosh
+// leaves exact.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -19,7 +24,7 @@ namespace ks {
 
 template <int Dim>
 std::vector<double> column_weight_pressure(const Particles<Dim>& particles, double cell_size, double layer,
-                                           double gravity) {
+                                           const std::vector<double>& vertical_load) {
   const std::size_t n = particles.size();
   // Columns by their horizontal cell indices, numbered over the box the particles span; a stable
   // counting sort puts each column's particles together, in array order (deterministic).
@@ -55,21 +60,29 @@ std::vector<double> column_weight_pressure(const Particles<Dim>& particles, doub
     const auto first = members.begin() + start[c], last = members.begin() + start[c + 1];
     std::stable_sort(first, last, [&](std::size_t a, std::size_t b) { return height(a) > height(b); });
     const std::size_t count = static_cast<std::size_t>(last - first);
-    // mass_above[k]: the mass of the column's first k particles, all at least as high as the k-th.
-    std::vector<double> mass_above(count + 1, 0.0);
-    for (std::size_t k = 0; k < count; ++k) mass_above[k + 1] = mass_above[k] + particles.mass[first[k]];
+    // weight_above[k]: the weight of the column's first k particles, all at least as high as the k-th.
+    std::vector<double> weight_above(count + 1, 0.0);
+    for (std::size_t k = 0; k < count; ++k)
+      weight_above[k + 1] = weight_above[k] + particles.mass[first[k]] * vertical_load[first[k]];
     std::size_t top = 0, bottom = 0;  // the window of members within half a layer of y_p
     for (std::size_t k = 0; k < count; ++k) {
       const double y = height(first[k]);
       while (height(first[top]) >= y + 0.5 * layer) ++top;
       while (bottom < count && height(first[bottom]) > y - 0.5 * layer) ++bottom;
-      double weight = mass_above[top];
+      double weight = weight_above[top];
       for (std::size_t q = top; q < bottom; ++q)
-        weight += particles.mass[first[q]] * (0.5 + (height(first[q]) - y) / layer);
-      pressure[first[k]] = gravity * weight / area;
+        weight += particles.mass[first[q]] * vertical_load[first[q]] * (0.5 + (height(first[q]) - y) / layer);
+      pressure[first[k]] = weight / area;
     }
   }
   return pressure;
+}
+
+// The static column weight: every particle weighs m |g|.
+template <int Dim>
+std::vector<double> column_weight_pressure(const Particles<Dim>& particles, double cell_size, double layer,
+                                           double gravity) {
+  return column_weight_pressure(particles, cell_size, layer, std::vector<double>(particles.size(), gravity));
 }
 
 }  // namespace ks

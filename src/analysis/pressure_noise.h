@@ -8,12 +8,24 @@
 //                       kernel is fixed, whatever the scheme's, so that variants are measured alike.
 //   hydrostatic error   RMS of (P_p - P_hyd) / (rho0 g H), P_hyd the column-weight reference of
 //                       PROBLEM.md (analysis/hydrostatic.h); near 0 only for water at rest.
+//   dynamic hydrostatic error  the same against the dynamic column weight (each mass above weighing
+//                       m (|g| + a), a its upward acceleration), when the accelerations are given: what
+//                       is left of the error once a slosh's accelerations are accounted for.
+// and one of the packing the pressures come from:
+//   packing over-fill   the volume-weighted mean over the nodes of max(phi_i - 1, 0), with
+//                       phi_i = sum_p w_ip J_p V0_p / h^d the volume fraction the particles claim (walls
+//                       folded by their images): 0 while the particles fill the space their volumes say,
+//                       whatever their compression; particles packed closer than J says raise it
+//                       (stepper/packing_correction.h).
 // The pressure-noise probe and the run's late-time metrics both measure through this class.
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include "analysis/hydrostatic.h"
 #include "analysis/scene_scales.h"
+#include "boundary/symmetry_planes.h"
 #include "kernels/quadratic_bspline.h"
 #include "kernels/stencil.h"
 #include "stepper/simulation.h"
@@ -22,6 +34,8 @@ namespace ks {
 
 struct PressureNoiseValues {
   double checkerboard_index = 0.0, hydrostatic_error = 0.0;  // both over rho0 g H
+  std::optional<double> dynamic_hydrostatic_error;           // over rho0 g H, when accelerations are given
+  double packing_overfill = 0.0;
 };
 
 template <int Dim>
@@ -31,36 +45,63 @@ class PressureNoise {
       : scales_(scales), layer_(scene.cell_size / scene.bodies.front().particles_per_cell) {}
 
   // Reads the simulation only; keeps its work arrays between calls (no allocation after the first).
-  PressureNoiseValues measure(const Simulation<Dim>& sim) {
+  // `vertical_acceleration`, per particle in the simulation's order (upward, m/s^2), adds the dynamic
+  // hydrostatic error.
+  PressureNoiseValues measure(const Simulation<Dim>& sim,
+                              const std::vector<double>* vertical_acceleration = nullptr) {
     const Particles<Dim>& particles = sim.particles();
     sim.particle_pressures(pressure_);
-    smooth(sim);
-    const std::vector<double> reference = column_weight_pressure(particles, sim.grid().h, layer_, scales_.g);
-    double noise = 0.0, error = 0.0;
-    for (std::size_t p = 0; p < particles.size(); ++p) {
-      noise += (pressure_[p] - smoothed_[p]) * (pressure_[p] - smoothed_[p]);
-      error += (pressure_[p] - reference[p]) * (pressure_[p] - reference[p]);
+    PressureNoiseValues values;
+    values.packing_overfill = smooth(sim);
+    auto rms_error = [&](const std::vector<double>& reference) {
+      double sum = 0.0;
+      for (std::size_t p = 0; p < particles.size(); ++p)
+        sum += (pressure_[p] - reference[p]) * (pressure_[p] - reference[p]);
+      return std::sqrt(sum / static_cast<double>(particles.size())) / scales_.hydrostatic_scale;
+    };
+    values.checkerboard_index = rms_error(smoothed_);
+    values.hydrostatic_error = rms_error(column_weight_pressure(particles, sim.grid().h, layer_, scales_.g));
+    if (vertical_acceleration) {
+      load_.resize(particles.size());
+      for (std::size_t p = 0; p < particles.size(); ++p) load_[p] = scales_.g + (*vertical_acceleration)[p];
+      values.dynamic_hydrostatic_error = rms_error(column_weight_pressure(particles, sim.grid().h, layer_, load_));
     }
-    const double n = static_cast<double>(particles.size());
-    return {std::sqrt(noise / n) / scales_.hydrostatic_scale,
-            std::sqrt(error / n) / scales_.hydrostatic_scale};
+    return values;
   }
 
  private:
-  void smooth(const Simulation<Dim>& sim) {
+  // Fills smoothed_ and returns the packing over-fill (both from one scatter).
+  double smooth(const Simulation<Dim>& sim) {
     const Grid<Dim>& grid = sim.grid();
     const Particles<Dim>& particles = sim.particles();
     const QuadraticBSplineKernel kernel;
     nodal_mass_.assign(grid.node_count(), 0.0);
     nodal_pressure_.assign(grid.node_count(), 0.0);
+    nodal_volume_.assign(grid.node_count(), 0.0);
     for (std::size_t p = 0; p < particles.size(); ++p) {
       const Stencil<Dim, QuadraticBSplineKernel> stencil(kernel, particles.position[p], grid.h, grid.cells);
       const int base = grid.index(stencil.base);
       const double m = particles.mass[p], mP = m * pressure_[p];
+      const double V = particles.J[p] * particles.reference_volume[p];
       stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
         nodal_mass_[base + offset] += w * m;
         nodal_pressure_[base + offset] += w * mP;
+        nodal_volume_[base + offset] += w * V;
       });
+    }
+    fold_into_domain(grid, nodal_volume_);
+    const double cell_volume = std::pow(grid.h, Dim);
+    double claimed = 0.0, overfilled = 0.0;
+    for (std::size_t i = 0; i < nodal_volume_.size(); ++i) {
+      bool physical = true;  // the ghosts' share is folded onto their mirror nodes
+      for (int d = 0; d < Dim; ++d) {
+        const int node = static_cast<int>(i / grid.stride[d]) % grid.nodes[d] - Grid<Dim>::ghost_layers;
+        physical = physical && node >= 0 && node <= grid.cells[d];
+      }
+      if (!physical) continue;
+      const double volume = nodal_volume_[i];
+      claimed += volume;
+      overfilled += volume * std::max(volume / cell_volume - 1.0, 0.0);
     }
     smoothed_.resize(particles.size());
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
@@ -75,11 +116,12 @@ class PressureNoise {
       });
       smoothed_[p] = weight > 0.0 ? sum / weight : pressure_[p];
     }
+    return claimed > 0.0 ? overfilled / claimed : 0.0;
   }
 
   SceneScales scales_;
   double layer_;  // the thickness of one particle layer, h / ppc
-  std::vector<double> pressure_, smoothed_, nodal_mass_, nodal_pressure_;
+  std::vector<double> pressure_, smoothed_, load_, nodal_mass_, nodal_pressure_, nodal_volume_;
 };
 
 }  // namespace ks

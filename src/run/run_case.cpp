@@ -426,12 +426,13 @@ std::string format_summary(const nlohmann::json& s, const std::filesystem::path&
   auto number_or_dash = [](const nlohmann::json& value) {
     return value.is_null() ? std::string("-") : fmt::format("{:.3g}", value.get<double>());
   };
+  text += fmt::format("  metrics     survived {:.4g} s, energy budget error {}, peak memory {}\n",
+                      m["time_survived"].get<double>(), number_or_dash(m["energy_budget_error"]),
+                      si(m["peak_memory_bytes"].get<double>(), "B"));
   text += fmt::format(
-      "  metrics     survived {:.4g} s, energy budget error {}, late hydrostatic error {}, late checkerboard "
-      "{}, peak memory {}\n",
-      m["time_survived"].get<double>(), number_or_dash(m["energy_budget_error"]),
-      number_or_dash(m["hydrostatic_error_late"]), number_or_dash(m["checkerboard_index_late"]),
-      si(m["peak_memory_bytes"].get<double>(), "B"));
+      "  late 10 %   hydrostatic error {} (dynamic column weight {}), checkerboard {}, packing over-fill {}\n",
+      number_or_dash(m["hydrostatic_error_late"]), number_or_dash(m["hydrostatic_error_dynamic_late"]),
+      number_or_dash(m["checkerboard_index_late"]), number_or_dash(m["packing_overfill_late"]));
   if (m.contains("oscillation_period_error"))
     text +=
         fmt::format("  reference   oscillation period {} s against 4 H / c = {:.4g} s: error {}\n",

@@ -22,6 +22,7 @@ template <int Dim>
 class RunMetrics {
  public:
   // Late-window samples of the pressure noise are this many steps apart (each costs about two steps).
+  // A sample is taken one step after the velocities are remembered, for the particles' accelerations.
   static constexpr std::int64_t kLateSampleSteps = 50;
   // The late window: the last 10 % of the end time.
   static constexpr double kLateWindowFraction = 0.1;
@@ -48,13 +49,26 @@ class RunMetrics {
           energy_budget_error_,
           std::abs(m.total_energy() + sim.dissipated_energy() - initial_energy_) / std::abs(initial_energy_));
     const bool in_late_window = sim.clock().time >= late_start_time_ * (1.0 - 1e-12);
-    if (in_late_window &&
-        (late_samples_ == 0 || sim.clock().step - last_late_sample_step_ >= kLateSampleSteps)) {
-      const PressureNoiseValues values = pressure_noise_.measure(sim);
+    const Particles<Dim>& particles = sim.particles();
+    if (velocity_remembered_) {
+      vertical_acceleration_.resize(particles.size());
+      for (std::size_t p = 0; p < particles.size(); ++p)
+        vertical_acceleration_[p] =
+            (particles.velocity[p][Dim - 1] - vertical_velocity_by_id_[particles.id[p]]) / sim.clock().last_dt;
+      const PressureNoiseValues values = pressure_noise_.measure(sim, &vertical_acceleration_);
       late_checkerboard_sum_ += values.checkerboard_index;
       late_hydrostatic_sum_ += values.hydrostatic_error;
+      late_dynamic_hydrostatic_sum_ += *values.dynamic_hydrostatic_error;
+      late_overfill_sum_ += values.packing_overfill;
       ++late_samples_;
       last_late_sample_step_ = sim.clock().step;
+      velocity_remembered_ = false;
+    } else if (in_late_window &&
+               (late_samples_ == 0 || sim.clock().step - last_late_sample_step_ >= kLateSampleSteps)) {
+      vertical_velocity_by_id_.resize(particles.size());
+      for (std::size_t p = 0; p < particles.size(); ++p)
+        vertical_velocity_by_id_[particles.id[p]] = particles.velocity[p][Dim - 1];
+      velocity_remembered_ = true;
     }
     if (floor_pressure_) floor_pressure_->sample(sim);
     if (surge_front_) surge_front_->sample(sim);
@@ -73,6 +87,8 @@ class RunMetrics {
                            initial_energy_ != 0.0 ? nlohmann::json(energy_budget_error_) : nlohmann::json()},
                           {"hydrostatic_error_late", or_null(late_mean(late_hydrostatic_sum_))},
                           {"checkerboard_index_late", or_null(late_mean(late_checkerboard_sum_))},
+                          {"hydrostatic_error_dynamic_late", or_null(late_mean(late_dynamic_hydrostatic_sum_))},
+                          {"packing_overfill_late", or_null(late_mean(late_overfill_sum_))},
                           {"late_samples", late_samples_},
                           {"min_J", min_J_},
                           {"max_J", max_J_},
@@ -115,8 +131,11 @@ class RunMetrics {
   std::optional<SurgeFront<Dim>> surge_front_;
   double time_survived_;
   double energy_budget_error_ = 0.0;
-  double late_checkerboard_sum_ = 0.0, late_hydrostatic_sum_ = 0.0;
+  double late_checkerboard_sum_ = 0.0, late_hydrostatic_sum_ = 0.0, late_dynamic_hydrostatic_sum_ = 0.0,
+         late_overfill_sum_ = 0.0;
   int late_samples_ = 0;
+  bool velocity_remembered_ = false;
+  std::vector<double> vertical_velocity_by_id_, vertical_acceleration_;
   std::int64_t last_late_sample_step_ = 0;
   double min_J_ = 1.0, max_J_ = 1.0, max_speed_ = 0.0, max_effective_cfl_ = 0.0;
 };

@@ -361,6 +361,7 @@ SolverSpec read_solver(ObjectReader in) {
   in.optional("stabilization", solver.stabilization, OneOf<StabilizationKind>{});
   in.optional("small_mass_fraction", solver.small_mass_fraction,
               Number{.low = 0, .high = 1, .high_open = true});
+  in.optional("packing_correction", solver.packing_correction, Number{.low = 0, .high = 1});
   in.optional("cfl", solver.cfl, Number{.low = 0, .low_open = true, .high = 1});
   in.optional("wave_speed", solver.wave_speed, OneOf<WaveSpeedKind>{});
   in.optional("dt", solver.fixed_dt, TimeStep{});

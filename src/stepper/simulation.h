@@ -15,6 +15,7 @@
 #include "state/grid.h"
 #include "state/particles.h"
 #include "stepper/cell_averaged_j.h"
+#include "stepper/packing_correction.h"
 #include "stepper/particle_bins.h"
 #include "stepper/stage_observer.h"
 #include "stepper/state_measures.h"
@@ -135,6 +136,7 @@ class Simulation {
   Clock clock_;
   ParticleBins<Dim> bins_;
   std::unique_ptr<CellAveragedJ<Dim>> cell_averaged_J_;
+  std::unique_ptr<PackingCorrection<Dim>> packing_correction_;
 
   // Per-step work arrays (not state: derived from the state at the start of each step).
   std::vector<Mat<Dim>> volume_stress_;  // V_p sigma_p

@@ -168,6 +168,8 @@ Simulation<Dim>::Simulation(const Scene& scene)
   }
   if (scene.solver.stabilization == StabilizationKind::cell_J)
     cell_averaged_J_ = std::make_unique<CellAveragedJ<Dim>>(grid_);
+  if (scene.solver.packing_correction > 0.0)
+    packing_correction_ = std::make_unique<PackingCorrection<Dim>>(grid_, scene.solver.packing_correction);
   if (scene.solver.transfer == TransferKind::xpic && scene.solver.xpic_order > 1) {
     xpic_particle_.resize(n);
     xpic_previous_.assign(grid_.node_count(), Vec<Dim>::Zero());
@@ -281,7 +283,13 @@ void Simulation<Dim>::step() {
     ++resorts_;
     bins_.reset_order_to_identity();
   }
-  std::visit([&](const auto& kernel) { advance(kernel, dt); }, kernel_);
+  std::visit(
+      [&](const auto& kernel) {
+        if (packing_correction_) packing_correction_->measure(kernel, particles_, bins_, grid_);
+        advance(kernel, dt);
+        if (packing_correction_) packing_correction_->shift(kernel, effective_cfl_, bins_, grid_, particles_);
+      },
+      kernel_);
   if (cell_averaged_J_) cell_averaged_J_->apply(grid_, particles_);
   notify(Stage::after_g2p);
   clear_touched_nodes();
@@ -570,10 +578,12 @@ MemoryUse Simulation<Dim>::memory_use() const {
   particles_.for_each_observed_array(add);
   use.particle_bytes += bytes_of(volume_stress_) + bytes_of(pressure_) + bytes_of(smoothed_pressure_) +
                         bytes_of(xpic_particle_) + bins_.particle_bytes() +
-                        (cell_averaged_J_ ? cell_averaged_J_->particle_bytes() : 0);
+                        (cell_averaged_J_ ? cell_averaged_J_->particle_bytes() : 0) +
+                        (packing_correction_ ? packing_correction_->particle_bytes() : 0);
   use.grid_bytes = bytes_of(grid_.mass) + bytes_of(grid_.momentum) + bytes_of(grid_.force) +
                    bytes_of(grid_.velocity) + bytes_of(grid_.velocity_new) + bytes_of(grid_.velocity_aux) +
-                   bytes_of(grid_.scalar) + bytes_of(xpic_previous_) + bytes_of(xpic_next_);
+                   bytes_of(grid_.scalar) + bytes_of(xpic_previous_) + bytes_of(xpic_next_) +
+                   (packing_correction_ ? packing_correction_->grid_bytes() : 0);
   return use;
 }
 

@@ -86,7 +86,7 @@ void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vecto
 // smoothing, XPIC's S+ S products).
 template <int Dim, class Kernel, class T>
 void p2g_mass_weighted(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<T>& q,
-                       const ParticleBins<Dim>& bins, Grid<Dim>& grid, std::vector<T>& nodal) {
+                       const ParticleBins<Dim>& bins, const Grid<Dim>& grid, std::vector<T>& nodal) {
   const double h = grid.h, inv_h = 1.0 / grid.h;
   const IVec<Dim> cells = grid.cells;
   bins.for_each_particle_colored([&](std::uint32_t p) {
