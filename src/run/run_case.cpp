@@ -112,7 +112,9 @@ class CheckpointRing {
   }
 
   void after_step(const Simulation<Dim>& sim, const nlohmann::json& scene, const ProbeSet<Dim>* probes) {
-    if (interval_ == 0 || sim.clock().step % interval_ != 0) return;
+    // A state reached by steps cut to land on the end time is off the path of a longer run: resuming
+    // from it with a later --end-time would not give the straight run.
+    if (interval_ == 0 || sim.clock().step % interval_ != 0 || sim.last_step_cut_for_end_time()) return;
     const Checkpoint<Dim> checkpoint{
         sim.particles(), sim.clock(),       sim.dissipated_energy(),
         initial_energy_, sim.resorts(),     hash_hex(sim.state_hash()),

@@ -41,8 +41,11 @@ class Simulation {
   // One explicit step of size time_step_for_next(); then the state measures are refreshed.
   void step();
   // The step the next call to step() will take: fixed, or CFL h / max signal speed (and the viscous
-  // limit), cut so as to land on the end time.
+  // limit), cut so as to land on the end time (the last two steps share what is left of less than two).
   double time_step_for_next() const;
+  // Whether the last step was cut to land on the end time: the state is then off the path a run with a
+  // later end time takes.
+  bool last_step_cut_for_end_time() const { return cut_for_end_time_; }
   bool reached_end_time() const { return clock_.time >= scene_.end_time * (1.0 - 1e-12); }
 
   const Scene& scene() const { return scene_; }
@@ -102,6 +105,7 @@ class Simulation {
   MemoryUse memory_use() const;
 
  private:
+  double regular_time_step() const;  // fixed, or from the CFL and viscous limits, before the end-time cut
   template <class Kernel>
   void advance(const Kernel& kernel, double dt);
   template <P2GFields Fields, class Kernel>
@@ -146,6 +150,7 @@ class Simulation {
   StateMeasures measures_;
   double dissipated_energy_ = 0.0;
   double effective_cfl_ = 0.0;
+  bool cut_for_end_time_ = false;
   double step_dt_ = 0.0;
   std::uint64_t resorts_ = 0;
   StageObserver<Dim>* observer_ = nullptr;

@@ -257,7 +257,7 @@ void Simulation<Dim>::attach_deformation_outputs(G2PFields<Dim>& fields) {
 }
 
 template <int Dim>
-double Simulation<Dim>::time_step_for_next() const {
+double Simulation<Dim>::regular_time_step() const {
   double dt;
   if (scene_.solver.fixed_dt) {
     dt = *scene_.solver.fixed_dt;
@@ -269,13 +269,25 @@ double Simulation<Dim>::time_step_for_next() const {
     if (material_.viscosity > 0.0)  // explicit diffusion limit rho h^2 / (2 d mu)
       dt = std::min(dt, material_.density * grid_.h * grid_.h / (2.0 * Dim * material_.viscosity));
   }
-  return std::min(dt, scene_.end_time - clock_.time);
+  return dt;
+}
+
+template <int Dim>
+double Simulation<Dim>::time_step_for_next() const {
+  const double dt = regular_time_step();
+  // No step much shorter than the others: a sliver of a last step would divide the transfer's own O(1)
+  // velocity change by a tiny dt, and the probes would read it as a huge acceleration (a false kick at
+  // the end time). When less than two steps remain, the last two share what is left.
+  const double remaining = scene_.end_time - clock_.time;
+  if (remaining <= dt) return remaining;
+  return remaining < 2.0 * dt ? 0.5 * remaining : dt;
 }
 
 template <int Dim>
 void Simulation<Dim>::step() {
   const double dt = time_step_for_next();
   step_dt_ = dt;
+  cut_for_end_time_ = dt != regular_time_step();
   effective_cfl_ = dt * measures_.max_signal_speed_tangent / grid_.h;
   bins_.build(particles_.position, grid_);
   if (clock_.step % scene_.solver.sort_interval == 0) {

@@ -1,0 +1,31 @@
+// The time step's end: no sliver of a last step (its tiny dt would turn the transfer's own velocity
+// change into a huge acceleration, a false kick at the end time), and the cut steps are marked so that
+// no checkpoint is taken off the path of a longer run.
+#include <catch2/catch.hpp>
+#include <vector>
+
+#include "scene/scene.h"
+#include "stepper/simulation.h"
+#include "support.h"
+
+TEST_CASE("the last two steps share what is left of less than two steps before the end time", "[stepper]") {
+  ks_test::SingleThread single_thread;
+  // 0.001 s with a fixed 3e-4 s: 3e-4, 3e-4, then 4e-4 left, shared as 2e-4 and 2e-4 (not 3e-4 and 1e-4).
+  const ks::Scene scene = ks::load_scene(ks_test::case_path("still_water"),
+                                         {"solver.dt=3e-4", "end_time=0.001", "output.frame_interval=0"});
+  ks::Simulation<2> sim(scene);
+  std::vector<double> steps;
+  std::vector<bool> cut;
+  while (!sim.reached_end_time()) {
+    sim.step();
+    steps.push_back(sim.clock().last_dt);
+    cut.push_back(sim.last_step_cut_for_end_time());
+  }
+  REQUIRE(steps.size() == 4);
+  CHECK(steps[0] == 3e-4);
+  CHECK(steps[1] == 3e-4);
+  CHECK(steps[2] == Approx(2e-4).epsilon(1e-12));
+  CHECK(steps[3] == Approx(2e-4).epsilon(1e-12));
+  CHECK(cut == std::vector<bool>{false, false, true, true});
+  CHECK(sim.clock().time == Approx(0.001).epsilon(1e-14));
+}
