@@ -1,7 +1,10 @@
 #pragma once
 // The tensor-product stencil of one particle: the one small interface every transfer uses
 // ("find the nodes and their weights", as Uintah's ParticleInterpolator).
+#include <algorithm>
+#include <cstddef>
 #include <variant>
+#include <vector>
 
 #include "core/types.h"
 #include "kernels/cubic_bspline.h"
@@ -21,6 +24,7 @@ struct Stencil {
   double dw[Dim][N];    // 1D derivatives, per metre
   double dist[Dim][N];  // x_i - x_p, metres
 
+  Stencil() = default;  // filled by assignment before use (StencilsAhead)
   Stencil(const Kernel& kernel, const Vec<Dim>& x, double h, const IVec<Dim>& cells)
       : Stencil(kernel, x, h, 1.0 / h, cells) {}
   // With 1/h given: the transfers hoist the division out of their particle loops.
@@ -68,6 +72,46 @@ struct Stencil {
     }
     return D;
   }
+};
+
+// The stencils of a run of particles particle(k), k = begin, begin + 1, ... < end, formed a batch ahead of
+// their use: each is a chain of dependent operations (floor, cell offset, weights) that the CPU then
+// overlaps with the node loops of the particles before it, which takes about a tenth off a 2D step.
+template <int Dim, class Kernel, class ParticleOf>
+class StencilsAhead {
+ public:
+  StencilsAhead(const Kernel& kernel, const std::vector<Vec<Dim>>& position, double h, double inv_h,
+                const IVec<Dim>& cells, ParticleOf particle, std::ptrdiff_t begin, std::ptrdiff_t end)
+      : kernel_(kernel),
+        position_(position),
+        h_(h),
+        inv_h_(inv_h),
+        cells_(cells),
+        particle_(particle),
+        first_(begin),
+        next_batch_(begin),
+        end_(end) {}
+
+  // The stencil of particle(k); k goes up one by one from begin.
+  [[gnu::always_inline]] const Stencil<Dim, Kernel>& operator[](std::ptrdiff_t k) {
+    if (k == next_batch_) {
+      first_ = k;
+      next_batch_ = std::min(k + batch, end_);
+      for (std::ptrdiff_t j = k; j < next_batch_; ++j)
+        stencils_[j - k] = Stencil<Dim, Kernel>(kernel_, position_[particle_(j)], h_, inv_h_, cells_);
+    }
+    return stencils_[k - first_];
+  }
+
+ private:
+  static constexpr std::ptrdiff_t batch = 8;
+  const Kernel& kernel_;
+  const std::vector<Vec<Dim>>& position_;
+  const double h_, inv_h_;
+  const IVec<Dim> cells_;
+  ParticleOf particle_;
+  std::ptrdiff_t first_, next_batch_, end_;
+  Stencil<Dim, Kernel> stencils_[batch];
 };
 
 }  // namespace ks

@@ -99,12 +99,13 @@ class ParticleBins {
     return (tile_of_.capacity() + order_.capacity()) * sizeof(std::uint32_t);
   }
 
-  // Calls f(particle) for every particle, colour by colour, tiles of a colour in parallel. Each thread
+  // Calls f(particles, count) with the particle indices of every tile, colour by colour, tiles of a
+  // colour in parallel (a tile per call: the caller's particle loop is its own, and inlined). Each thread
   // takes a contiguous run of the colour's tiles holding an equal share of its particles: balanced, and
   // the runs are far apart, so threads do not write to the same cache lines. Any split gives the same
   // result, as tiles of one colour touch disjoint nodes.
   template <class F>
-  void for_each_particle_colored(F&& f) const {
+  void for_each_tile_colored(F&& f) const {
 #pragma omp parallel
     {
       const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
@@ -119,7 +120,7 @@ class ParticleBins {
         const auto last = std::lower_bound(before.begin(), before.end() - 1, to) - before.begin();
         for (auto i = first; i < last; ++i) {
           const int t = tiles[i];
-          for (std::uint32_t k = tile_begin_[t]; k < tile_begin_[t + 1]; ++k) f(order_[k]);
+          f(order_.data() + tile_begin_[t], std::ptrdiff_t(tile_begin_[t + 1] - tile_begin_[t]));
         }
 #pragma omp barrier
       }
