@@ -53,6 +53,9 @@ class ParticleBins {
       share_counts_.assign(static_cast<std::size_t>(threads) * particle_tile_count_, 0u);
       std::uint32_t* counts = share_counts_.data() + static_cast<std::size_t>(thread) * particle_tile_count_;
       const std::size_t first = n * thread / threads, last = n * (thread + 1) / threads;
+      // Counted by runs of one tile: the arrays are in tile order since the last re-sort, and a run's
+      // count kept in a register spares a chain of increments through memory, one per particle.
+      std::uint32_t run_tile = 0, run = 0;
       for (std::size_t p = first; p < last; ++p) {
         int tile = 0, stride = 1;
         for (int d = 0; d < Dim; ++d) {
@@ -61,8 +64,14 @@ class ParticleBins {
           stride *= particle_tiles_[d];
         }
         tile_of_[p] = static_cast<std::uint32_t>(tile);
-        ++counts[tile];
+        if (tile_of_[p] != run_tile) {
+          counts[run_tile] += run;
+          run_tile = tile_of_[p];
+          run = 0;
+        }
+        ++run;
       }
+      counts[run_tile] += run;
 #pragma omp barrier
 #pragma omp single
       {
@@ -78,8 +87,17 @@ class ParticleBins {
         }
         tile_begin_[particle_tile_count_] = next;
       }
-      for (std::size_t p = first; p < last; ++p)
-        order_[counts[tile_of_[p]]++] = static_cast<std::uint32_t>(p);
+      // The same by runs: the next free slot of the run's tile stays in a register.
+      run_tile = 0;
+      std::uint32_t slot = counts[0];
+      for (std::size_t p = first; p < last; ++p) {
+        if (tile_of_[p] != run_tile) {
+          counts[run_tile] = slot;
+          run_tile = tile_of_[p];
+          slot = counts[run_tile];
+        }
+        order_[slot++] = static_cast<std::uint32_t>(p);
+      }
     }
     collect_tiles();
   }
