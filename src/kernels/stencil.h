@@ -3,6 +3,7 @@
 // ("find the nodes and their weights", as Uintah's ParticleInterpolator).
 #include <algorithm>
 #include <cstddef>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -93,18 +94,24 @@ class StencilsAhead {
         end_(end) {}
 
   // The stencil of particle(k); k goes up one by one from begin.
-  [[gnu::always_inline]] const Stencil<Dim, Kernel>& operator[](std::ptrdiff_t k) {
-    if (k == next_batch_) {
-      first_ = k;
-      next_batch_ = std::min(k + batch, end_);
-      for (std::ptrdiff_t j = k; j < next_batch_; ++j)
-        stencils_[j - k] = Stencil<Dim, Kernel>(kernel_, position_[particle_(j)], h_, inv_h_, cells_);
+  [[gnu::always_inline]] decltype(auto) operator[](std::ptrdiff_t k) {
+    if constexpr (batch == 1) {
+      return Stencil<Dim, Kernel>(kernel_, position_[particle_(k)], h_, inv_h_, cells_);
+    } else {
+      if (k == next_batch_) {
+        first_ = k;
+        next_batch_ = std::min(k + batch, end_);
+        for (std::ptrdiff_t j = k; j < next_batch_; ++j)
+          stencils_[j - k] = Stencil<Dim, Kernel>(kernel_, position_[particle_(j)], h_, inv_h_, cells_);
+      }
+      return (stencils_[k - first_]);
     }
-    return stencils_[k - first_];
   }
 
  private:
-  static constexpr std::ptrdiff_t batch = 8;
+  // GIMP's weights branch on where the particle sits in its cell, and formed ahead its stencils made
+  // the step ~5% slower (measured, any batch size): they are formed in place, one at a time.
+  static constexpr std::ptrdiff_t batch = std::is_same_v<Kernel, GimpKernel> ? 1 : 8;
   const Kernel& kernel_;
   const std::vector<Vec<Dim>>& position_;
   const double h_, inv_h_;
