@@ -1,7 +1,7 @@
 #pragma once
 // Pressure noise, every `interval` steps: the checkerboard index, the hydrostatic error and the packing
-// over-fill of analysis/pressure_noise.h. The values hold between evaluations (NaN before the first). Event: the
-// checkerboard index passes `checkerboard_threshold`.
+// over-fill of analysis/pressure_noise.h. The values hold between evaluations (NaN before the first). Event:
+// the checkerboard index passes `checkerboard_threshold`.
 #include <limits>
 
 #include "analysis/pressure_noise.h"

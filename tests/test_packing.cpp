@@ -72,8 +72,8 @@ TEST_CASE("the packing correction spreads particles packed closer than their vol
   for (int s = 0; s < 400; ++s) sim.step();
   REQUIRE(sim.measures().blow_up_reason.empty());
   const double after = mean_neighbour_distance(sim.particles(), patch);
-  INFO("mean nearest-neighbour distance in the squeezed patch, over its volumes' spacing: " << before << " -> "
-                                                                                          << after);
+  INFO("mean nearest-neighbour distance in the squeezed patch, over its volumes' spacing: "
+       << before << " -> " << after);
   // A filled arrangement that is not a lattice has a mean below 1 (a random one about 0.5): more than
   // half the way back from 0.8 is the lattice recovered.
   CHECK(after > 0.9);
@@ -94,8 +94,9 @@ TEST_CASE("the packing correction leaves still water, compressed by its weight, 
   // match (V_p = J V0_p = spacing^2): the layer fills its cells as its volumes say, so nothing moves
   // beyond what the run without the correction does.
   auto positions_after = [](const std::string& beta) {
-    const ks::Scene scene = ks::load_scene(
-        case_path("still_water"), {"end_time=0.1", "output.frame_interval=0", "solver.packing_correction=" + beta});
+    const ks::Scene scene =
+        ks::load_scene(case_path("still_water"),
+                       {"end_time=0.1", "output.frame_interval=0", "solver.packing_correction=" + beta});
     ks::Simulation<2> sim(scene);
     while (!sim.reached_end_time()) sim.step();
     std::vector<ks::Vec<2>> by_id(sim.particles().size());
@@ -104,7 +105,8 @@ TEST_CASE("the packing correction leaves still water, compressed by its weight, 
   };
   const std::vector<ks::Vec<2>> corrected = positions_after("0.5"), plain = positions_after("0");
   double difference = 0.0;
-  for (std::size_t p = 0; p < plain.size(); ++p) difference = std::max(difference, (corrected[p] - plain[p]).norm());
+  for (std::size_t p = 0; p < plain.size(); ++p)
+    difference = std::max(difference, (corrected[p] - plain[p]).norm());
   const double h = 0.01;
   INFO("largest position difference after 0.1 s: " << difference / h << " h");
   CHECK(difference < 1e-6 * h);

@@ -161,7 +161,8 @@ TEST_CASE("a CFL number <= 0 or > 1 is refused", "[scene][bad input]") {
 }
 
 TEST_CASE("a packing correction outside [0, 1] is refused", "[scene][bad input]") {
-  CHECK(refusal(with(minimal_scene(), "/solver/packing_correction", -0.5)).path() == "solver.packing_correction");
+  CHECK(refusal(with(minimal_scene(), "/solver/packing_correction", -0.5)).path() ==
+        "solver.packing_correction");
   CHECK(refusal(with(minimal_scene(), "/solver/packing_correction", 2.0)).expected() == "a number in [0, 1]");
 }
 

@@ -64,7 +64,8 @@ class PressureNoise {
     if (vertical_acceleration) {
       load_.resize(particles.size());
       for (std::size_t p = 0; p < particles.size(); ++p) load_[p] = scales_.g + (*vertical_acceleration)[p];
-      values.dynamic_hydrostatic_error = rms_error(column_weight_pressure(particles, sim.grid().h, layer_, load_));
+      values.dynamic_hydrostatic_error =
+          rms_error(column_weight_pressure(particles, sim.grid().h, layer_, load_));
     }
     return values;
   }

@@ -54,7 +54,8 @@ class RunMetrics {
       vertical_acceleration_.resize(particles.size());
       for (std::size_t p = 0; p < particles.size(); ++p)
         vertical_acceleration_[p] =
-            (particles.velocity[p][Dim - 1] - vertical_velocity_by_id_[particles.id[p]]) / sim.clock().last_dt;
+            (particles.velocity[p][Dim - 1] - vertical_velocity_by_id_[particles.id[p]]) /
+            sim.clock().last_dt;
       const PressureNoiseValues values = pressure_noise_.measure(sim, &vertical_acceleration_);
       late_checkerboard_sum_ += values.checkerboard_index;
       late_hydrostatic_sum_ += values.hydrostatic_error;
@@ -82,20 +83,21 @@ class RunMetrics {
     auto late_mean = [&](double sum) {
       return late_samples_ > 0 ? std::optional<double>(sum / late_samples_) : std::nullopt;
     };
-    nlohmann::json out = {{"time_survived", time_survived_},
-                          {"energy_budget_error",
-                           initial_energy_ != 0.0 ? nlohmann::json(energy_budget_error_) : nlohmann::json()},
-                          {"hydrostatic_error_late", or_null(late_mean(late_hydrostatic_sum_))},
-                          {"checkerboard_index_late", or_null(late_mean(late_checkerboard_sum_))},
-                          {"hydrostatic_error_dynamic_late", or_null(late_mean(late_dynamic_hydrostatic_sum_))},
-                          {"packing_overfill_late", or_null(late_mean(late_overfill_sum_))},
-                          {"late_samples", late_samples_},
-                          {"min_J", min_J_},
-                          {"max_J", max_J_},
-                          {"max_speed", max_speed_},
-                          {"max_effective_cfl", max_effective_cfl_},
-                          {"peak_memory_bytes", peak_memory_bytes()},
-                          {"reference", to_string(scene.reference)}};
+    nlohmann::json out = {
+        {"time_survived", time_survived_},
+        {"energy_budget_error",
+         initial_energy_ != 0.0 ? nlohmann::json(energy_budget_error_) : nlohmann::json()},
+        {"hydrostatic_error_late", or_null(late_mean(late_hydrostatic_sum_))},
+        {"checkerboard_index_late", or_null(late_mean(late_checkerboard_sum_))},
+        {"hydrostatic_error_dynamic_late", or_null(late_mean(late_dynamic_hydrostatic_sum_))},
+        {"packing_overfill_late", or_null(late_mean(late_overfill_sum_))},
+        {"late_samples", late_samples_},
+        {"min_J", min_J_},
+        {"max_J", max_J_},
+        {"max_speed", max_speed_},
+        {"max_effective_cfl", max_effective_cfl_},
+        {"peak_memory_bytes", peak_memory_bytes()},
+        {"reference", to_string(scene.reference)}};
     if (floor_pressure_) {
       const std::optional<double> period = mean_crossing_period(floor_pressure_->signal());
       const double reference = quarter_wave_period(scene);

@@ -50,7 +50,8 @@ class PackingCorrection {
     p2g_mass_weighted(kernel, particles, volume_per_mass_, bins, grid, overfill_);
     fold_into_domain(grid, overfill_, bins.active_range());
     const double cell_volume = std::pow(grid.h, Dim);
-    bins.for_each_active_node(grid, [&](int i) { overfill_[i] = std::max(overfill_[i] / cell_volume - 1.0, 0.0); });
+    bins.for_each_active_node(grid,
+                              [&](int i) { overfill_[i] = std::max(overfill_[i] / cell_volume - 1.0, 0.0); });
     mirror_into_ghosts(grid, overfill_, bins.active_range());
   }
 
