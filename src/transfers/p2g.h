@@ -18,74 +18,81 @@ struct P2GFields {
   bool mass, momentum, force;
 };
 
+// Calls f(particle, its stencil) for every particle, through ParticleBins' coloured tiles (deterministic
+// for any thread count), each tile's stencils formed a batch ahead of their node loops (StencilsAhead).
+template <int Dim, class Kernel, class F>
+void for_each_stencil_colored(const Kernel& kernel, const Particles<Dim>& particles,
+                              const ParticleBins<Dim>& bins, const Grid<Dim>& grid, F&& f) {
+  const double h = grid.h, inv_h = 1.0 / grid.h;
+  const IVec<Dim> cells = grid.cells;
+  bins.for_each_tile_colored([&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
+    const auto particle_of = [tile_particles](std::ptrdiff_t k) { return tile_particles[k]; };
+    StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h, cells,
+                                                               particle_of, 0, count);
+    for (std::ptrdiff_t k = 0; k < count; ++k) f(tile_particles[k], stencils[k]);
+  });
+}
+
 template <int Dim, class Kernel, bool Apic, P2GFields Fields>
 void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<Mat<Dim>>& volume_stress,
          const Vec<Dim>& gravity, const ParticleBins<Dim>& bins, Grid<Dim>& grid) {
   double* const mass_data = grid.mass.data();
   Vec<Dim>* const momentum_data = grid.momentum.data();
   Vec<Dim>* const force_data = grid.force.data();
-  const double h = grid.h, inv_h = 1.0 / grid.h;
-  const IVec<Dim> cells = grid.cells;
-  bins.for_each_tile_colored([&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
-    // Local copies of the array addresses: the vector stores below may alias anything (Eigen's SIMD
-    // types), and a pointer read through the closure would be reloaded after every node.
-    double* const nodal_mass = mass_data;
-    Vec<Dim>* const nodal_momentum = momentum_data;
-    Vec<Dim>* const nodal_force = force_data;
-    const auto particle_of = [tile_particles](std::ptrdiff_t k) { return tile_particles[k]; };
-    StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h, cells,
-                                                               particle_of, 0, count);
-    for (std::ptrdiff_t k = 0; k < count; ++k) {
-      const std::uint32_t p = tile_particles[k];
-      const Stencil<Dim, Kernel>& stencil = stencils[k];
-      const int base = grid.index(stencil.base);
-      const int row_stride = grid.stride[1];
-      const double m = particles.mass[p];
-      const Vec<Dim> mv = m * particles.velocity[p];
-      const Vec<Dim> mg = m * gravity;
-      Mat<Dim> mC = Mat<Dim>::Zero(), Vsigma = Mat<Dim>::Zero();
-      if constexpr (Apic) mC = m * particles.affine[p];
-      if constexpr (Fields.force) Vsigma = volume_stress[p];
-      if constexpr (Dim == 2) {
-        // The tensor product factored by axis: per-row terms are formed once, so a node costs a few
-        // vector updates (this loop is most of the step's cost).
-        constexpr int N = Kernel::support;
-        Vec<2> affine_x[N];
-        if constexpr (Apic)
-          for (int a = 0; a < N; ++a) affine_x[a] = mC.col(0) * stencil.dist[0][a];
-        for (int b = 0; b < N; ++b) {
-          const double wb = stencil.w[1][b];
-          Vec<2> momentum_b = mv;
-          if constexpr (Apic) momentum_b += mC.col(1) * stencil.dist[1][b];
-          // -V sigma grad w with grad w = (dw_a w_b, w_a dw_b): the row's factors w_b, dw_b go in here.
-          const Vec<2> stress_x = Vsigma.col(0) * wb;
-          const Vec<2> stress_y = Vsigma.col(1) * stencil.dw[1][b];
-          const int row = base + b * row_stride;
-          for (int a = 0; a < N; ++a) {
-            const int i = row + a;
-            const double w = stencil.w[0][a] * wb;
-            if constexpr (Fields.mass) nodal_mass[i] += w * m;
-            if constexpr (Fields.momentum) {
-              if constexpr (Apic)
-                nodal_momentum[i] += w * (momentum_b + affine_x[a]);
-              else
-                nodal_momentum[i] += w * momentum_b;
+  for_each_stencil_colored(
+      kernel, particles, bins, grid, [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
+        // Local copies of the array addresses: the vector stores below may alias anything (Eigen's SIMD
+        // types), and a pointer read through the closure would be reloaded after every node.
+        double* const nodal_mass = mass_data;
+        Vec<Dim>* const nodal_momentum = momentum_data;
+        Vec<Dim>* const nodal_force = force_data;
+        const int base = grid.index(stencil.base);
+        const int row_stride = grid.stride[1];
+        const double m = particles.mass[p];
+        const Vec<Dim> mv = m * particles.velocity[p];
+        const Vec<Dim> mg = m * gravity;
+        Mat<Dim> mC = Mat<Dim>::Zero(), Vsigma = Mat<Dim>::Zero();
+        if constexpr (Apic) mC = m * particles.affine[p];
+        if constexpr (Fields.force) Vsigma = volume_stress[p];
+        if constexpr (Dim == 2) {
+          // The tensor product factored by axis: per-row terms are formed once, so a node costs a few
+          // vector updates (this loop is most of the step's cost).
+          constexpr int N = Kernel::support;
+          Vec<2> affine_x[N];
+          if constexpr (Apic)
+            for (int a = 0; a < N; ++a) affine_x[a] = mC.col(0) * stencil.dist[0][a];
+          for (int b = 0; b < N; ++b) {
+            const double wb = stencil.w[1][b];
+            Vec<2> momentum_b = mv;
+            if constexpr (Apic) momentum_b += mC.col(1) * stencil.dist[1][b];
+            // -V sigma grad w with grad w = (dw_a w_b, w_a dw_b): the row's factors w_b, dw_b go in here.
+            const Vec<2> stress_x = Vsigma.col(0) * wb;
+            const Vec<2> stress_y = Vsigma.col(1) * stencil.dw[1][b];
+            const int row = base + b * row_stride;
+            for (int a = 0; a < N; ++a) {
+              const int i = row + a;
+              const double w = stencil.w[0][a] * wb;
+              if constexpr (Fields.mass) nodal_mass[i] += w * m;
+              if constexpr (Fields.momentum) {
+                if constexpr (Apic)
+                  nodal_momentum[i] += w * (momentum_b + affine_x[a]);
+                else
+                  nodal_momentum[i] += w * momentum_b;
+              }
+              if constexpr (Fields.force)
+                nodal_force[i] += w * mg - (stress_x * stencil.dw[0][a] + stress_y * stencil.w[0][a]);
             }
-            if constexpr (Fields.force)
-              nodal_force[i] += w * mg - (stress_x * stencil.dw[0][a] + stress_y * stencil.w[0][a]);
           }
+        } else {
+          stencil.for_each_node(grid.stride,
+                                [&](int offset, double w, const Vec<Dim>& grad_w, const Vec<Dim>& dx) {
+                                  const int i = base + offset;
+                                  if constexpr (Fields.mass) nodal_mass[i] += w * m;
+                                  if constexpr (Fields.momentum) nodal_momentum[i] += w * (mv + mC * dx);
+                                  if constexpr (Fields.force) nodal_force[i] += w * mg - Vsigma * grad_w;
+                                });
         }
-      } else {
-        stencil.for_each_node(grid.stride,
-                              [&](int offset, double w, const Vec<Dim>& grad_w, const Vec<Dim>& dx) {
-                                const int i = base + offset;
-                                if constexpr (Fields.mass) nodal_mass[i] += w * m;
-                                if constexpr (Fields.momentum) nodal_momentum[i] += w * (mv + mC * dx);
-                                if constexpr (Fields.force) nodal_force[i] += w * mg - Vsigma * grad_w;
-                              });
-      }
-    }
-  });
+      });
 }
 
 // Scatters a mass-weighted particle field (scalars or vectors): s_i = sum_p w_ip m_p q_p (nodal pressure
@@ -93,22 +100,14 @@ void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vecto
 template <int Dim, class Kernel, class T>
 void p2g_mass_weighted(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<T>& q,
                        const ParticleBins<Dim>& bins, const Grid<Dim>& grid, std::vector<T>& nodal) {
-  const double h = grid.h, inv_h = 1.0 / grid.h;
-  const IVec<Dim> cells = grid.cells;
-  bins.for_each_tile_colored([&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
-    const auto particle_of = [tile_particles](std::ptrdiff_t k) { return tile_particles[k]; };
-    StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h, cells,
-                                                               particle_of, 0, count);
-    for (std::ptrdiff_t k = 0; k < count; ++k) {
-      const std::uint32_t p = tile_particles[k];
-      const Stencil<Dim, Kernel>& stencil = stencils[k];
-      const int base = grid.index(stencil.base);
-      const T mq = particles.mass[p] * q[p];
-      stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
-        nodal[base + offset] += w * mq;
+  for_each_stencil_colored(
+      kernel, particles, bins, grid, [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
+        const int base = grid.index(stencil.base);
+        const T mq = particles.mass[p] * q[p];
+        stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
+          nodal[base + offset] += w * mq;
+        });
       });
-    }
-  });
 }
 
 }  // namespace ks
