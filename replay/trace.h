@@ -160,14 +160,6 @@ inline int kernel_support(const AnyKernel& kernel) {
   return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::support; }, kernel);
 }
 
-// The physical node index of a linear grid index.
-template <int Dim>
-IVec<Dim> node_of(int linear, const Grid<Dim>& grid) {
-  IVec<Dim> node;
-  for (int d = 0; d < Dim; ++d) node[d] = (linear / grid.stride[d]) % grid.nodes[d] - Grid<Dim>::ghost_layers;
-  return node;
-}
-
 // How many steps a stage holds (a run may stop before a step's last stage).
 inline std::size_t records(const TraceStage& stage, std::size_t items) {
   const TraceField& f = stage.fields.front();

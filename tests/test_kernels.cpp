@@ -51,17 +51,6 @@ std::string describe(const Kernel& kernel) {
     return Kernel::name;
 }
 
-// Physical node index of a linear index of the padded grid (x fastest).
-template <int Dim>
-ks::IVec<Dim> node_of(const ks::Grid<Dim>& grid, int index) {
-  ks::IVec<Dim> node;
-  for (int d = Dim - 1; d >= 0; --d) {
-    node[d] = index / grid.stride[d] - G;
-    index %= grid.stride[d];
-  }
-  return node;
-}
-
 // Random points in the box, and each of them again with one axis pinned next to a wall: within one cell of
 // either wall, exactly on the first interior grid line, exactly on the wall; then the corners.
 template <int Dim>
@@ -147,7 +136,7 @@ void check_linear_completeness(const Kernel& kernel) {
     ks::Mat<Dim> sum_grad_x = ks::Mat<Dim>::Zero();
     for (const StencilNode<Dim>& node : nodes) {
       // x_i from the node index, not from dx, so that the stencil's dx is checked against the grid too.
-      const ks::Vec<Dim> x_i = grid.node_position(node_of(grid, node.index));
+      const ks::Vec<Dim> x_i = grid.node_position(grid.node_of(node.index));
       CHECK((node.dx - (x_i - x)).cwiseAbs().maxCoeff() <= sum_tolerance * box);
       sum_wx += node.w * x_i;
       sum_grad_x += node.grad_w * x_i.transpose();
@@ -266,4 +255,15 @@ TEMPLATE_TEST_CASE("APIC inertia is h^2/4 for bspline2 and h^2/3 for bspline3 in
   INFO(describe(kernel));
   check_apic_inertia<2>(kernel);
   check_apic_inertia<3>(kernel);
+}
+
+TEST_CASE("Grid::node_of inverts Grid::index over the padded grid, ghosts included", "[kernels]") {
+  const ks::Grid<3> grid = padded_grid<3>();
+  std::size_t physical = 0;
+  for (int i = 0; i < static_cast<int>(grid.node_count()); ++i) {
+    const ks::IVec<3> node = grid.node_of(i);
+    REQUIRE(grid.index(node) == i);
+    physical += grid.is_physical(node);
+  }
+  CHECK(physical == static_cast<std::size_t>((cells + 1) * (cells + 1) * (cells + 1)));
 }

@@ -94,12 +94,8 @@ class PressureNoise {
     const double cell_volume = std::pow(grid.h, Dim);
     double claimed = 0.0, overfilled = 0.0;
     for (std::size_t i = 0; i < nodal_volume_.size(); ++i) {
-      bool physical = true;  // the ghosts' share is folded onto their mirror nodes
-      for (int d = 0; d < Dim; ++d) {
-        const int node = static_cast<int>(i / grid.stride[d]) % grid.nodes[d] - Grid<Dim>::ghost_layers;
-        physical = physical && node >= 0 && node <= grid.cells[d];
-      }
-      if (!physical) continue;
+      // The ghosts' share is folded onto their mirror nodes.
+      if (!grid.is_physical(grid.node_of(static_cast<int>(i)))) continue;
       const double volume = nodal_volume_[i];
       claimed += volume;
       overfilled += volume * std::max(volume / cell_volume - 1.0, 0.0);

@@ -53,6 +53,15 @@ struct Grid {
   }
   // Linear index of a physical node index (ghosts are -ghost_layers.. and cells+1..).
   int index(const IVec<Dim>& node) const { return ((node.array() + ghost_layers) * stride.array()).sum(); }
+  // The physical node index of a linear index: the inverse of index().
+  IVec<Dim> node_of(int linear) const {
+    IVec<Dim> node;
+    for (int d = 0; d < Dim; ++d) node[d] = (linear / stride[d]) % nodes[d] - ghost_layers;
+    return node;
+  }
+  bool is_physical(const IVec<Dim>& node) const {
+    return (node.array() >= 0).all() && (node.array() <= cells.array()).all();
+  }
   Vec<Dim> node_position(const IVec<Dim>& node) const { return node.template cast<double>() * h; }
 };
 
