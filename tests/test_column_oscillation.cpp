@@ -5,7 +5,9 @@
 #include <omp.h>
 
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -107,4 +109,62 @@ TEST_CASE("a released column rings with the quarter-wave period 4 H / c, converg
   CHECK(coarse.error_vs_quarter_wave() < 0.03);
   CHECK(fine.error_vs_quarter_wave() < 0.03);
   CHECK(fine.error_vs_continuum() < coarse.error_vs_continuum());
+}
+
+namespace {
+
+// Half the range of the signal over [from, to): the amplitude of a ringing whose higher harmonics have died.
+double amplitude_between(const ks::TimeSignal& signal, double from, double to) {
+  double low = std::numeric_limits<double>::infinity(), high = -low;
+  for (std::size_t k = 0; k < signal.time.size(); ++k)
+    if (signal.time[k] >= from && signal.time[k] < to)
+      low = std::min(low, signal.value[k]), high = std::max(high, signal.value[k]);
+  return 0.5 * (high - low);
+}
+
+struct Ringing {
+  double log_decrement;  // per period of the fundamental, between its 2nd and 9th period
+  double budget_error;   // abs(E + D - E0) at the end, J per m
+  double dissipated;     // D at the end, J per m
+};
+
+Ringing ring(double alpha) {
+  const ks::Scene scene = ks::load_scene(
+      case_path("column_oscillation"), {"end_time=0.3", "solver.bulk_viscosity=" + std::to_string(alpha)});
+  ks::Simulation<2> sim(scene);
+  ks::FloorPressure<2> floor(sim);
+  const double initial_energy = sim.measures().total_energy();
+  while (!sim.reached_end_time()) {
+    sim.step();
+    REQUIRE(sim.measures().blow_up_reason.empty());
+    floor.sample(sim);
+  }
+  const double T = ks::quarter_wave_period(scene);
+  const double early = amplitude_between(floor.signal(), 1.0 * T, 2.0 * T);
+  const double late = amplitude_between(floor.signal(), 8.0 * T, 9.0 * T);
+  return {std::log(early / late) / 7.0,
+          std::abs(sim.measures().total_energy() + sim.dissipated_energy() - initial_energy),
+          sim.dissipated_energy()};
+}
+
+}  // namespace
+
+// Linear theory (materials/bulk_viscosity.h): rho u_tt = K_t u_yy + mu_b u_yyt damps the quarter-wave mode
+// k = pi / (2 H) at the rate alpha c h k^2 / 2, a log decrement per period of alpha pi^2 h / (2 H). The
+// engine's own damping of that mode (APIC, inviscid) is measured by the same run with alpha = 0 and taken off.
+TEST_CASE("artificial bulk viscosity damps the column's ringing at the rate of linear theory",
+          "[verification][materials]") {
+  SingleThread single_thread;
+  const ks::Scene scene = ks::load_scene(case_path("column_oscillation"));
+  const double H = scene.bodies.front().max[1] - scene.bodies.front().min[1];
+  constexpr double alpha = 0.5;
+  const double expected = alpha * M_PI * M_PI * scene.cell_size / (2.0 * H);
+  const Ringing without = ring(0.0), with = ring(alpha);
+  INFO("log decrement per period: engine alone " << without.log_decrement << ", with alpha = " << alpha << " "
+                                                 << with.log_decrement << ", theory adds " << expected);
+  CHECK(with.log_decrement - without.log_decrement == Approx(expected).epsilon(0.05));
+  // The energy the ringing lost is booked as dissipation: the budget error stays the engine's own.
+  INFO("dissipated " << with.dissipated << " J/m; budget error " << with.budget_error << " J/m with it, "
+                     << without.budget_error << " without");
+  CHECK(with.budget_error < 0.02 * with.dissipated);
 }

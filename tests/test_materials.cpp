@@ -178,3 +178,29 @@ TEST_CASE("viscosity gives no stress and no dissipation in a rigid rotation", "[
   CHECK(ks::viscous_stress<3>(rigid_rotation<3>(rate), mu).cwiseAbs().maxCoeff() == 0.0);
   CHECK(ks::viscous_dissipation_rate<3>(rigid_rotation<3>(rate), mu) == 0.0);
 }
+
+TEST_CASE("artificial bulk viscosity: isotropic, alpha rho c_t h, blind to isochoric flow, dissipative",
+          "[materials]") {
+  constexpr double alpha = 0.3, h = 0.01, rho0 = 1000.0, J = 0.98;
+  const ks::PowerLawEos eos(1.5e6, 7.0);
+  const double mu_b = ks::bulk_viscosity_coefficient(alpha * h, rho0, J, eos.tangent_bulk_modulus(J));
+  const double rho = rho0 / J, c_t = std::sqrt(eos.tangent_bulk_modulus(J) / rho);
+  CHECK(mu_b == Approx(alpha * rho * c_t * h).epsilon(1e-14));
+
+  ks::Mat<2> L;  // 1/s, non-zero trace
+  L << 0.3, 1.2, -0.4, -0.1;
+  const ks::Mat<2> sigma = ks::bulk_viscous_stress<2>(L, mu_b);
+  CHECK(sigma(0, 1) == 0.0);
+  CHECK(sigma(1, 0) == 0.0);
+  CHECK(sigma(0, 0) == Approx(mu_b * 0.2).epsilon(1e-14));
+  CHECK(sigma(1, 1) == sigma(0, 0));
+  // The stress power sigma : D is the dissipation, positive in expansion and in compression alike.
+  const ks::Mat<2> D = 0.5 * (L + L.transpose());
+  CHECK((sigma.array() * D.array()).sum() == Approx(ks::bulk_viscous_dissipation_rate<2>(L, mu_b)).epsilon(1e-14));
+  CHECK(ks::bulk_viscous_dissipation_rate<2>(ks::Mat<2>(-L), mu_b) == ks::bulk_viscous_dissipation_rate<2>(L, mu_b));
+  // Shear and spin (trace-free L) feel nothing.
+  ks::Mat<2> isochoric;
+  isochoric << 0.7, 1.2, -0.4, -0.7;
+  CHECK(ks::bulk_viscous_stress<2>(isochoric, mu_b).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(ks::bulk_viscous_dissipation_rate<2>(isochoric, mu_b) == 0.0);
+}

@@ -166,6 +166,11 @@ TEST_CASE("a packing correction outside [0, 1] is refused", "[scene][bad input]"
   CHECK(refusal(with(minimal_scene(), "/solver/packing_correction", 2.0)).expected() == "a number in [0, 1]");
 }
 
+TEST_CASE("an artificial bulk viscosity outside [0, 2] is refused", "[scene][bad input]") {
+  CHECK(refusal(with(minimal_scene(), "/solver/bulk_viscosity", -0.1)).path() == "solver.bulk_viscosity");
+  CHECK(refusal(with(minimal_scene(), "/solver/bulk_viscosity", 3.0)).expected() == "a number in [0, 2]");
+}
+
 TEST_CASE("an enum value outside its set is refused, listing the set", "[scene][bad input]") {
   const ks::SceneError error = refusal(with(minimal_scene(), "/solver/kernel", "cubic"));
   CHECK(error.path() == "solver.kernel");

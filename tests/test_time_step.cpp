@@ -29,3 +29,18 @@ TEST_CASE("the last two steps share what is left of less than two steps before t
   CHECK(cut == std::vector<bool>{false, false, true, true});
   CHECK(sim.clock().time == Approx(0.001).epsilon(1e-14));
 }
+
+TEST_CASE("an artificial bulk viscosity caps the CFL number at its diffusion limit 1 / (2 d alpha)",
+          "[stepper]") {
+  ks_test::SingleThread single_thread;
+  // alpha = 2: its diffusivity alpha c h allows dt <= h / (2 d alpha c), CFL 0.125, below the scene's 0.2.
+  const ks::Scene scene = ks::load_scene(ks_test::case_path("still_water"),
+                                         {"solver.bulk_viscosity=2", "end_time=0.01", "output.frame_interval=0"});
+  ks::Simulation<2> sim(scene);
+  while (!sim.reached_end_time()) {
+    sim.step();
+    if (!sim.last_step_cut_for_end_time()) CHECK(sim.effective_cfl() <= 0.125 * (1.0 + 1e-12));
+  }
+  CHECK(sim.effective_cfl() > 0.0);
+  CHECK(sim.measures().max_speed < 1e-3);  // still water stays still with the damping on
+}

@@ -3,6 +3,7 @@
 // per-particle branch). Scene: materials.NAME.{density, eos, K, gamma, C, viscosity}.
 #include <variant>
 
+#include "materials/bulk_viscosity.h"
 #include "materials/newtonian_viscosity.h"
 #include "materials/power_law_eos.h"
 #include "materials/tait_eos.h"

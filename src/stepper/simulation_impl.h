@@ -149,7 +149,8 @@ Simulation<Dim>::Simulation(const Scene& scene)
   }
   const std::size_t n = particles_.size();
   if (scene.solver.transfer == TransferKind::apic) particles_.affine.assign(n, Mat<Dim>::Zero());
-  if (material_.viscosity > 0.0) particles_.velocity_gradient.assign(n, Mat<Dim>::Zero());
+  if (material_.viscosity > 0.0 || scene.solver.bulk_viscosity > 0.0)
+    particles_.velocity_gradient.assign(n, Mat<Dim>::Zero());
   if (scene.solver.deformation != DeformationKind::J) {
     particles_.deformation_gradient.resize(n);
     for (std::size_t p = 0; p < n; ++p)
@@ -268,6 +269,8 @@ double Simulation<Dim>::regular_time_step() const {
     dt = scene_.solver.cfl * grid_.h / signal;
     if (material_.viscosity > 0.0)  // explicit diffusion limit rho h^2 / (2 d mu)
       dt = std::min(dt, material_.density * grid_.h * grid_.h / (2.0 * Dim * material_.viscosity));
+    if (scene_.solver.bulk_viscosity > 0.0)  // its diffusivity alpha c_t h (materials/bulk_viscosity.h)
+      dt = std::min(dt, grid_.h / (2.0 * Dim * scene_.solver.bulk_viscosity * measures_.max_signal_speed_tangent));
   }
   return dt;
 }
@@ -426,13 +429,15 @@ void Simulation<Dim>::smooth_pressure(const Kernel& kernel) {
   g2p_interpolate(kernel, grid_.scalar, grid_, particles_, smoothed_pressure_);
 }
 
-// V_p sigma_p with sigma = -P(J) I + 2 mu dev(sym L) (materials/fluid.h).
+// V_p sigma_p with sigma = -P(J) I + 2 mu dev(sym L) (materials/fluid.h), plus the artificial bulk
+// viscosity mu_b tr(L) I when it is on (materials/bulk_viscosity.h).
 template <int Dim>
 void Simulation<Dim>::compute_volume_stress() {
   const int n = static_cast<int>(particles_.size());
   const bool smoothed = !smoothed_pressure_.empty();
-  const bool viscous = !particles_.velocity_gradient.empty();
   const double mu = material_.viscosity;
+  const bool viscous = mu > 0.0;
+  const double alpha_h = scene_.solver.bulk_viscosity * grid_.h, rho0 = material_.density;
   std::visit(
       [&](const auto& eos) {
 #pragma omp parallel for schedule(static)
@@ -441,6 +446,10 @@ void Simulation<Dim>::compute_volume_stress() {
           const double P = smoothed ? smoothed_pressure_[p] : eos.pressure(J);
           Mat<Dim> sigma = -P * Mat<Dim>::Identity();
           if (viscous) sigma += viscous_stress(particles_.velocity_gradient[p], mu);
+          if (alpha_h > 0.0) {
+            const double mu_b = bulk_viscosity_coefficient(alpha_h, rho0, J, eos.tangent_bulk_modulus(J));
+            sigma += bulk_viscous_stress(particles_.velocity_gradient[p], mu_b);
+          }
           volume_stress_[p] = (J * particles_.reference_volume[p]) * sigma;
         }
       },
@@ -547,7 +556,8 @@ void Simulation<Dim>::clear_touched_nodes() {
 
 template <int Dim>
 void Simulation<Dim>::refresh_measures() {
-  const MeasureInputs inputs{material_.density, material_.viscosity, material_.K,
+  const MeasureInputs inputs{material_.density, material_.viscosity, scene_.solver.bulk_viscosity * grid_.h,
+                             material_.K,
                              scene_.solver.wave_speed == WaveSpeedKind::initial_K};
   measures_ = std::visit(
       [&](const auto& eos) { return measure_state(particles_, eos, inputs, gravity_, domain_size_); }, eos_);

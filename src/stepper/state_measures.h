@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "materials/bulk_viscosity.h"
 #include "materials/newtonian_viscosity.h"
 #include "state/particles.h"
 
@@ -18,7 +19,7 @@ struct StateMeasures {
   double kinetic_energy = 0.0;        // sum 1/2 m |v|^2, J per m thickness in 2D
   double gravitational_energy = 0.0;  // sum -m g . x
   double stored_energy = 0.0;         // sum V0 W(J)
-  double dissipation_rate = 0.0;      // sum V 2 mu |dev D|^2, W
+  double dissipation_rate = 0.0;      // sum V (2 mu |dev D|^2 + mu_b tr(D)^2), W
   double min_J = 0.0, max_J = 0.0;
   double max_speed = 0.0;                   // m/s
   double max_signal_speed_tangent = 0.0;    // max (sqrt(K_t / rho) + |v|)
@@ -33,7 +34,9 @@ struct StateMeasures {
 };
 
 struct MeasureInputs {
-  double rho0, viscosity, K;
+  double rho0, viscosity;
+  double bulk_alpha_h;  // alpha h of the artificial bulk viscosity, 0 = off
+  double K;
   bool initial_K_signal;  // whether the dt rule needs the old sqrt(K / rho) signal speed
 };
 
@@ -52,6 +55,7 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
   };
   std::vector<Partial> partials(chunks);
   const bool viscous = !particles.velocity_gradient.empty() && in.viscosity > 0.0;
+  const bool bulk_viscous = !particles.velocity_gradient.empty() && in.bulk_alpha_h > 0.0;
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < chunks; ++c) {
     Partial& s = partials[c];
@@ -82,6 +86,10 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
             std::max(s.max_tangent, std::sqrt(eos_point.tangent_bulk_modulus * J_over_rho0) + speed);
         if (in.initial_K_signal)
           s.max_initial = std::max(s.max_initial, std::sqrt(in.K * J_over_rho0) + speed);
+        if (bulk_viscous)
+          s.dissipation += J * V0 * bulk_viscous_dissipation_rate(
+              particles.velocity_gradient[p],
+              bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J, eos_point.tangent_bulk_modulus));
       }
       if (viscous)
         s.dissipation += J * V0 * viscous_dissipation_rate(particles.velocity_gradient[p], in.viscosity);
