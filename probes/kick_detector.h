@@ -15,9 +15,18 @@
 //      triggered it (each signal against its threshold, and the other probes' events of the step) and
 //      its history (how quiet it was, how deformed it had been: peak |grad v| and when, peak cond(F)),
 //      with `hallmark` true when it was both quiet and once highly deformed.
+//   4. an impact is not a kick: when no energy appeared from nowhere and a particle that has been moving
+//      fast for the whole quiet window (its sustained speed u) is closing on the region from within a
+//      stencil's reach at speed u, with u^2 / h at least the region's acceleration (a body arriving at u
+//      and stopped within a cell decelerates at about u^2 / h, so the grid resolves that impact as such a
+//      kick), the region is reported as an "impact" warning naming the arriving particle, not as a kick.
+//      The dam break's splash leaves single particles on the walls that fall back from a metre at 4-5
+//      m/s onto the water (reports/kinematic-anomaly.md, mechanism E). probes.kick.explain_impacts = false
+//      reports them as kicks.
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <tuple>
 #include <vector>
@@ -101,6 +110,39 @@ class KickDetector {
 
  private:
   using Candidate = typename ParticleScan<Dim>::Candidate;
+  struct Arrival {
+    double closing_speed = 0.0;  // min(closing speed now, sustained speed), m/s
+    double distance = 0.0;       // m
+    std::uint32_t arriving = 0, hit = 0;  // array indices
+  };
+
+  // The fastest particle outside the region closing on one of its particles from within a stencil's
+  // reach, at the lesser of its closing speed and its sustained speed over the quiet window (so that a
+  // neighbour kicked in the same step does not count as arriving).
+  Arrival fastest_arrival(const Simulation<Dim>& sim, const std::vector<Candidate>& region,
+                          double slowest_that_explains) const {
+    const Particles<Dim>& particles = sim.particles();
+    const double reach = kernel_support(sim.kernel()) * sim.grid().h;
+    std::vector<std::uint32_t> members;
+    for (const Candidate& c : region) members.push_back(c.particle);
+    std::sort(members.begin(), members.end());
+    Arrival best;
+    for (std::size_t q = 0; q < particles.size(); ++q) {
+      const double sustained = scan_.recent_speed_before(q, particles.velocity[q].norm());
+      if (sustained < slowest_that_explains || std::binary_search(members.begin(), members.end(), q)) continue;
+      for (const std::uint32_t p : members) {
+        const Vec<Dim> gap = particles.position[p] - particles.position[q];
+        if ((gap.array().abs() >= reach).any()) continue;
+        const double distance = gap.norm();
+        if (distance == 0.0) continue;
+        const double closing =
+            std::min((particles.velocity[q] - particles.velocity[p]).dot(gap) / distance, sustained);
+        if (closing > best.closing_speed) best = {closing, distance, static_cast<std::uint32_t>(q), p};
+      }
+    }
+    return best;
+  }
+
   struct Reported {
     std::int64_t step;
     IVec<Dim> lo, hi;
@@ -221,6 +263,11 @@ class KickDetector {
     if (energy_rise) trigger("energy", "window_rise", energy_->rise(), energy_->rise_threshold());
     if (triggers.empty()) return;  // the candidates' signals did not survive as a region
     reported_.push_back({step, lo, hi});
+    // Energy from nowhere, or a speed no fall in the box gives, is never an impact.
+    const double arrest_speed = std::sqrt(max_acceleration * grid.h);  // u with u^2 / h = the acceleration
+    const bool may_be_impact = spec_.explain_impacts && !energy_rise && max_speed <= spec_.speed_factor * v_ff;
+    const Arrival arrival = may_be_impact ? fastest_arrival(sim, region, arrest_speed) : Arrival{};
+    const bool impact = may_be_impact && arrival.closing_speed >= arrest_speed;
     nlohmann::json concurrent = nlohmann::json::array();
     for (std::size_t k = first_event; k < log.size(); ++k) {
       const Event& other = log.events()[k];
@@ -237,8 +284,8 @@ class KickDetector {
       const nlohmann::json cell = index_json<Dim>(cell_coordinates(c.cell, grid));
       if (cells.empty() || cells.back() != cell) cells.push_back(cell);
     }
-    Event e = event_at(Stage::end_of_step, sim, "kick_detector", "kick");
-    e.level = "kick";
+    Event e = event_at(Stage::end_of_step, sim, "kick_detector", impact ? "impact" : "kick");
+    e.level = impact ? "warning" : "kick";
     e.severity = severity;
     e.value = value;
     e.threshold = threshold;
@@ -265,15 +312,29 @@ class KickDetector {
                    {"deformed_earlier", deformed}}},
                  {"hallmark", quiet && deformed}};
     if (scan_.tracks_condition()) e.details["history"]["peak_cond_F"] = peak_condition;
+    if (impact) {
+      e.details["hallmark"] = false;
+      e.details["impact"] = {{"arriving_particle_id", particles.id[arrival.arriving]},
+                             {"hit_particle_id", particles.id[arrival.hit]},
+                             {"closing_speed", arrival.closing_speed},
+                             {"distance", arrival.distance},
+                             {"arrest_acceleration_g", arrival.closing_speed * arrival.closing_speed /
+                                                           grid.h / scales_.g}};
+    }
+    const std::string what =
+        impact ? fmt::format("impact, not a kick: particle {} arrives at {:.3g} m/s from {:.3g} m ({:.3g} g when "
+                             "stopped within a cell); ",
+                             particles.id[arrival.arriving], arrival.closing_speed, arrival.distance,
+                             arrival.closing_speed * arrival.closing_speed / grid.h / scales_.g)
+               : std::string(quiet && deformed ? "kick with the hallmark " : "kick ");
     e.message = fmt::format(
-        "kick{} ({} {:.3g} > {:.3g}): {} particle(s) around ({}) at up to {:.3g} g and {:.3g} m/s; {} before "
-        "(RMS "
+        "{}({} {:.3g} > {:.3g}): {} particle(s) around ({}) at up to {:.3g} g and {:.3g} m/s; {} before (RMS "
         "speed {:.2g} m/s), peak |grad v| {:.3g} 1/s at step {}",
-        quiet && deformed ? " with the hallmark" : "", primary, value, threshold, region.size(),
+        what, primary, value, threshold, region.size(),
         fmt::format("{:.3f}", fmt::join(centroid.data(), centroid.data() + Dim, ", ")), acceleration_g,
         max_speed, quiet ? "quiet" : "moving", mean_quiet, peak_grad_v, peak_grad_v_step);
     log.emit(std::move(e));
-    ++kicks_;
+    if (!impact) ++kicks_;
   }
 
   ProbesSpec::Kick spec_;

@@ -156,10 +156,6 @@ void append(std::vector<double>& values, const Mat<Dim>& m) {
     for (int c = 0; c < Dim; ++c) values.push_back(m(r, c));
 }
 
-inline int kernel_support(const AnyKernel& kernel) {
-  return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::support; }, kernel);
-}
-
 // How many steps a stage holds (a run may stop before a step's last stage).
 inline std::size_t records(const TraceStage& stage, std::size_t items) {
   const TraceField& f = stage.fields.front();
@@ -214,14 +210,14 @@ void TraceRecorder<Dim>::select(const Simulation<Dim>& sim) {
       {"cell_size", grid.h},
       {"full_cell_mass", sim.full_cell_mass()},
       {"min_acceleration_mass", sim.min_acceleration_mass()},
-      {"kernel_support", trace_detail::kernel_support(sim.kernel())},
+      {"kernel_support", kernel_support(sim.kernel())},
       {"density", material.density},
       {"viscosity", material.viscosity},
       {"node_box_lo", std::vector<int>(node_lo_.data(), node_lo_.data() + Dim)},
       {"node_box_hi", std::vector<int>(node_hi_.data(), node_hi_.data() + Dim)},
       {"margin_cells", margin_}};
   using trace_detail::field;
-  const int weights = static_cast<int>(std::pow(trace_detail::kernel_support(sim.kernel()), Dim));
+  const int weights = static_cast<int>(std::pow(kernel_support(sim.kernel()), Dim));
   for (Stage stage : {Stage::after_p2g, Stage::after_grid_update, Stage::after_g2p, Stage::end_of_step}) {
     TraceStage s{to_string(stage), {}};
     s.fields = {field("position", "m", "x_p", Dim),
@@ -331,7 +327,7 @@ void TraceRecorder<Dim>::record_nodes_after_p2g(const Simulation<Dim>& sim) {
   const std::vector<Mat<Dim>>& volume_stress = sim.volume_stress();
   const std::vector<Mat<Dim>>& L = sim.velocity_gradient();
   const double mu = sim.material().viscosity;
-  const int reach = trace_detail::kernel_support(sim.kernel());
+  const int reach = kernel_support(sim.kernel());
   std::visit(
       [&](const auto& kernel) {
         for (std::size_t p = 0; p < particles.size(); ++p) {

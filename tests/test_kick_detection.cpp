@@ -234,3 +234,59 @@ TEST_CASE("policy stop_at_kick ends the run at the first kick with status kicked
                             "where", "details", "message"})
       CHECK(e.contains(key));
 }
+
+namespace {
+
+// A 4-particle droplet dropped from 0.55 m onto a 0.4 m layer at rest, the kick detector made sensitive
+// enough (10 g, any earlier deformation) that the landing's deceleration of the surface (12 g) passes it. The
+// events of the kick detector, and the droplet's particle ids.
+std::vector<ks::Event> droplet_landing(bool explain_impacts, std::vector<std::uint32_t>& droplet) {
+  ks_test::SingleThread one;
+  nlohmann::json document = json::parse(std::ifstream(case_path("still_water")));
+  document["domain"]["size"] = {0.4, 1.2};
+  document["bodies"].push_back({{"material", "water"}, {"min", {0.19, 0.95}}, {"max", {0.2, 0.96}},
+                                {"particles_per_cell", 2}});
+  const ks::Scene scene = ks::parse_scene(
+      document,
+      {"materials.water.K=15000", "end_time=0.42", "output.frame_interval=0", "probes.kick.acceleration_g=10",
+       "probes.kick.deformed_grad_v=1e-9", std::string("probes.kick.explain_impacts=") +
+                                               (explain_impacts ? "true" : "false")},
+      "droplet");
+  ks::Simulation<2> sim(scene);
+  droplet.clear();
+  for (std::size_t p = 0; p < sim.particles().size(); ++p)
+    if (sim.particles().position[p][1] > 0.9) droplet.push_back(sim.particles().id[p]);
+  ks::ProbeSet<2> probes(scene, sim);
+  sim.set_observer(&probes, probes.needs());
+  while (!sim.reached_end_time()) sim.step();
+  std::vector<ks::Event> events;
+  for (const ks::Event& e : probes.log().events()) {
+    UNSCOPED_INFO(e.message);
+    if (e.probe == "kick_detector") events.push_back(e);
+  }
+  return events;
+}
+
+}  // namespace
+
+TEST_CASE("a droplet landing on water at rest is an impact, named with its arriving particle, not a kick",
+          "[kick][labelled]") {
+  std::vector<std::uint32_t> droplet;
+  const std::vector<ks::Event> explained = droplet_landing(true, droplet);
+  REQUIRE(droplet.size() == 4);
+  REQUIRE_FALSE(explained.empty());
+  for (const ks::Event& e : explained) {
+    CHECK(e.signal == "impact");
+    CHECK(e.level == "warning");
+    CHECK(e.details["hallmark"] == false);
+    const std::uint32_t arriving = e.details["impact"]["arriving_particle_id"];
+    CHECK(std::find(droplet.begin(), droplet.end(), arriving) != droplet.end());
+    // Free fall from 0.55 m above the surface: about sqrt(2 g 0.55) = 3.3 m/s on arrival.
+    CHECK(e.details["impact"]["closing_speed"].get<double>() == Approx(3.3).epsilon(0.2));
+  }
+  // The same landing without the explanation: the surface's deceleration is a kick at the same step.
+  const std::vector<ks::Event> raw = droplet_landing(false, droplet);
+  REQUIRE_FALSE(raw.empty());
+  CHECK(raw.front().level == "kick");
+  CHECK(raw.front().step == explained.front().step);
+}

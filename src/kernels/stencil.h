@@ -17,6 +17,12 @@ namespace ks {
 
 using AnyKernel = std::variant<LinearKernel, GimpKernel, QuadraticBSplineKernel, CubicBSplineKernel>;
 
+// Nodes per axis that a particle's stencil spans: two particles talk through the grid when they are
+// closer than this many cells along every axis.
+inline int kernel_support(const AnyKernel& kernel) {
+  return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::support; }, kernel);
+}
+
 template <int Dim, class Kernel>
 struct Stencil {
   static constexpr int N = Kernel::support;

@@ -453,6 +453,7 @@ ProbesSpec read_probes(ObjectReader in) {
     kick.optional("min_particles", probes.kick.min_particles, Integer{1});
     kick.optional("deformed_grad_v", probes.kick.deformed_grad_v, kPositive);
     kick.optional("refractory_steps", probes.kick.refractory_steps, Integer{0});
+    kick.optional("explain_impacts", probes.kick.explain_impacts, Flag{});
     kick.refuse_unknown_keys();
   }
   in.refuse_unknown_keys();

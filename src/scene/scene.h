@@ -119,6 +119,7 @@ struct ProbesSpec {
     int min_particles = 1;                  // a region needs at least this many candidates
     double deformed_grad_v = 20.0;          // "highly deformed earlier": peak |grad v| above this, 1/s
     int refractory_steps = 200;             // after a kick, a region overlapping it is not reported again
+    bool explain_impacts = true;            // a region hit by fast arriving fluid is an "impact", not a kick
   } kick;
 };
 
