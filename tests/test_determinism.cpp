@@ -107,6 +107,8 @@ TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 thread
       {"usf with F", {"solver.scheme=usf", "solver.deformation=F"}},
       {"cell_J", {"solver.stabilization=cell_J"}},
       {"cell_J with the packing correction", {"solver.stabilization=cell_J", "solver.packing_correction=0.5"}},
+      {"cell_J with the packing correction filling gaps",
+       {"solver.stabilization=cell_J", "solver.packing_correction=0.5", "solver.packing_fill_gaps=true"}},
       {"pressure_smoothing", {"solver.stabilization=pressure_smoothing"}},
       {"gimp", {"solver.kernel=gimp"}},
   }));

@@ -362,6 +362,7 @@ SolverSpec read_solver(ObjectReader in) {
   in.optional("small_mass_fraction", solver.small_mass_fraction,
               Number{.low = 0, .high = 1, .high_open = true});
   in.optional("packing_correction", solver.packing_correction, Number{.low = 0, .high = 1});
+  in.optional("packing_fill_gaps", solver.packing_fill_gaps, Flag{});
   in.optional("bulk_viscosity", solver.bulk_viscosity, Number{.low = 0, .high = 2});
   in.optional("cfl", solver.cfl, Number{.low = 0, .low_open = true, .high = 1});
   in.optional("wave_speed", solver.wave_speed, OneOf<WaveSpeedKind>{});

@@ -18,6 +18,10 @@
 // are unchanged (momentum is conserved); a free surface (e = 0) and a regular lattice are left alone.
 // Explicit, so beta stays below about 1 (the shift is a diffusion of e with coefficient beta c h).
 // The over-fill is mirrored into the ghosts (an even field), so no shift crosses a wall.
+// With fill_gaps (solver.packing_fill_gaps) e_i = phi_i - 1 is kept signed inside the fluid, so that the
+// particles are also drawn into gaps, where they fill less than their volumes (at K of 1.5 MPa and more
+// the dam break's interior ends up filled to 0.94-0.96 with the over-fill alone, and the pressure that
+// holds such a spread arrangement up is off by the same fraction).
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -34,10 +38,13 @@ namespace ks {
 template <int Dim>
 class PackingCorrection {
  public:
-  PackingCorrection(const Grid<Dim>& grid, double beta) : beta_(beta), overfill_(grid.node_count(), 0.0) {}
+  PackingCorrection(const Grid<Dim>& grid, double beta, bool fill_gaps)
+      : beta_(beta), fill_gaps_(fill_gaps), overfill_(grid.node_count(), 0.0) {
+    if (fill_gaps_) fill_.assign(grid.node_count(), 0.0);
+  }
 
   std::size_t particle_bytes() const { return volume_per_mass_.capacity() * sizeof(double); }
-  std::size_t grid_bytes() const { return overfill_.capacity() * sizeof(double); }
+  std::size_t grid_bytes() const { return (overfill_.capacity() + fill_.capacity()) * sizeof(double); }
 
   // The over-fill e_i of the particles at their start-of-step positions (the bins' order).
   template <class Kernel>
@@ -50,8 +57,28 @@ class PackingCorrection {
     p2g_mass_weighted(kernel, particles, volume_per_mass_, bins, grid, overfill_);
     fold_into_domain(grid, overfill_, bins.active_range());
     const double cell_volume = std::pow(grid.h, Dim);
-    bins.for_each_active_node(grid,
-                              [&](int i) { overfill_[i] = std::max(overfill_[i] / cell_volume - 1.0, 0.0); });
+    if (!fill_gaps_) {
+      bins.for_each_active_node(grid,
+                                [&](int i) { overfill_[i] = std::max(overfill_[i] / cell_volume - 1.0, 0.0); });
+      mirror_into_ghosts(grid, overfill_, bins.active_range());
+      return;
+    }
+    // phi - 1 everywhere first (fill_), then the signed misfit where every node within two of it is at
+    // least half full (inside the fluid, walls' images included), the over-fill alone elsewhere: phi falls
+    // from 1 to 0 over the two node rows at a free surface, which is under-filled by nature and must not
+    // be pulled in (with the 3 x 3 neighbours alone the row below the surface row would be).
+    bins.for_each_active_node(grid, [&](int i) { fill_[i] = overfill_[i] / cell_volume - 1.0; });
+    mirror_into_ghosts(grid, fill_, bins.active_range());
+    bins.for_each_active_node(grid, [&](int i) {
+      const IVec<Dim> node = grid.node_of(i);
+      bool inside = grid.is_physical(node);
+      for (int k = 0; inside && k < (Dim == 2 ? 25 : 125); ++k) {
+        int neighbour = i, rest = k;
+        for (int d = 0; d < Dim; ++d) neighbour += (rest % 5 - 2) * grid.stride[d], rest /= 5;
+        inside = fill_[neighbour] >= -0.5;
+      }
+      overfill_[i] = inside ? fill_[i] : std::max(fill_[i], 0.0);
+    });
     mirror_into_ghosts(grid, overfill_, bins.active_range());
   }
 
@@ -74,12 +101,15 @@ class PackingCorrection {
       particles.position[p] -= scale * gradient;
     }
     bins.for_each_active_node(grid, [&](int i) { overfill_[i] = 0.0; });
+    if (fill_gaps_) bins.for_each_active_node(grid, [&](int i) { fill_[i] = 0.0; });
   }
 
  private:
   double beta_;
+  bool fill_gaps_;
   std::vector<double> volume_per_mass_;  // J V0 / m per particle: the scatter weighs it by mass
   std::vector<double> overfill_;         // per node
+  std::vector<double> fill_;             // phi - 1 per node (fill_gaps only)
 };
 
 }  // namespace ks

@@ -170,7 +170,8 @@ Simulation<Dim>::Simulation(const Scene& scene)
   if (scene.solver.stabilization == StabilizationKind::cell_J)
     cell_averaged_J_ = std::make_unique<CellAveragedJ<Dim>>(grid_);
   if (scene.solver.packing_correction > 0.0)
-    packing_correction_ = std::make_unique<PackingCorrection<Dim>>(grid_, scene.solver.packing_correction);
+    packing_correction_ = std::make_unique<PackingCorrection<Dim>>(grid_, scene.solver.packing_correction,
+                                                                   scene.solver.packing_fill_gaps);
   if (scene.solver.transfer == TransferKind::xpic && scene.solver.xpic_order > 1) {
     xpic_particle_.resize(n);
     xpic_previous_.assign(grid_.node_count(), Vec<Dim>::Zero());
