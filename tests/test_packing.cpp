@@ -135,7 +135,7 @@ double fill_misfit(const ks::Simulation<2>& sim, double half_width) {
   }
   double sum = 0.0;
   int count = 0;
-  for (int i = 0; i < grid.node_count(); ++i) {
+  for (int i = 0; i < static_cast<int>(grid.node_count()); ++i) {
     const ks::Vec<2> x = grid.node_of(i).cast<double>() * grid.h;
     if ((x - ks::Vec<2>(0.1, 0.1)).cwiseAbs().maxCoeff() <= half_width) sum += (phi[i] - 1.0) * (phi[i] - 1.0), ++count;
   }
