@@ -111,8 +111,8 @@ class KickDetector {
  private:
   using Candidate = typename ParticleScan<Dim>::Candidate;
   struct Arrival {
-    double closing_speed = 0.0;  // min(closing speed now, sustained speed), m/s
-    double distance = 0.0;       // m
+    double closing_speed = 0.0;           // min(closing speed now, sustained speed), m/s
+    double distance = 0.0;                // m
     std::uint32_t arriving = 0, hit = 0;  // array indices
   };
 
@@ -129,7 +129,8 @@ class KickDetector {
     Arrival best;
     for (std::size_t q = 0; q < particles.size(); ++q) {
       const double sustained = scan_.recent_speed_before(q, particles.velocity[q].norm());
-      if (sustained < slowest_that_explains || std::binary_search(members.begin(), members.end(), q)) continue;
+      if (sustained < slowest_that_explains || std::binary_search(members.begin(), members.end(), q))
+        continue;
       for (const std::uint32_t p : members) {
         const Vec<Dim> gap = particles.position[p] - particles.position[q];
         if ((gap.array().abs() >= reach).any()) continue;
@@ -265,7 +266,8 @@ class KickDetector {
     reported_.push_back({step, lo, hi});
     // Energy from nowhere, or a speed no fall in the box gives, is never an impact.
     const double arrest_speed = std::sqrt(max_acceleration * grid.h);  // u with u^2 / h = the acceleration
-    const bool may_be_impact = spec_.explain_impacts && !energy_rise && max_speed <= spec_.speed_factor * v_ff;
+    const bool may_be_impact =
+        spec_.explain_impacts && !energy_rise && max_speed <= spec_.speed_factor * v_ff;
     const Arrival arrival = may_be_impact ? fastest_arrival(sim, region, arrest_speed) : Arrival{};
     const bool impact = may_be_impact && arrival.closing_speed >= arrest_speed;
     nlohmann::json concurrent = nlohmann::json::array();
@@ -314,18 +316,19 @@ class KickDetector {
     if (scan_.tracks_condition()) e.details["history"]["peak_cond_F"] = peak_condition;
     if (impact) {
       e.details["hallmark"] = false;
-      e.details["impact"] = {{"arriving_particle_id", particles.id[arrival.arriving]},
-                             {"hit_particle_id", particles.id[arrival.hit]},
-                             {"closing_speed", arrival.closing_speed},
-                             {"distance", arrival.distance},
-                             {"arrest_acceleration_g", arrival.closing_speed * arrival.closing_speed /
-                                                           grid.h / scales_.g}};
+      e.details["impact"] = {
+          {"arriving_particle_id", particles.id[arrival.arriving]},
+          {"hit_particle_id", particles.id[arrival.hit]},
+          {"closing_speed", arrival.closing_speed},
+          {"distance", arrival.distance},
+          {"arrest_acceleration_g", arrival.closing_speed * arrival.closing_speed / grid.h / scales_.g}};
     }
     const std::string what =
-        impact ? fmt::format("impact, not a kick: particle {} arrives at {:.3g} m/s from {:.3g} m ({:.3g} g when "
-                             "stopped within a cell); ",
-                             particles.id[arrival.arriving], arrival.closing_speed, arrival.distance,
-                             arrival.closing_speed * arrival.closing_speed / grid.h / scales_.g)
+        impact ? fmt::format(
+                     "impact, not a kick: particle {} arrives at {:.3g} m/s from {:.3g} m ({:.3g} g when "
+                     "stopped within a cell); ",
+                     particles.id[arrival.arriving], arrival.closing_speed, arrival.distance,
+                     arrival.closing_speed * arrival.closing_speed / grid.h / scales_.g)
                : std::string(quiet && deformed ? "kick with the hallmark " : "kick ");
     e.message = fmt::format(
         "{}({} {:.3g} > {:.3g}): {} particle(s) around ({}) at up to {:.3g} g and {:.3g} m/s; {} before (RMS "

@@ -205,17 +205,16 @@ void TraceRecorder<Dim>::select(const Simulation<Dim>& sim) {
   trace_.particle_ids = std::move(ids);
   trace_.dimension = Dim;
   const MaterialSpec& material = sim.material();
-  trace_.attributes = {
-      {"dimension", Dim},
-      {"cell_size", grid.h},
-      {"full_cell_mass", sim.full_cell_mass()},
-      {"min_acceleration_mass", sim.min_acceleration_mass()},
-      {"kernel_support", kernel_support(sim.kernel())},
-      {"density", material.density},
-      {"viscosity", material.viscosity},
-      {"node_box_lo", std::vector<int>(node_lo_.data(), node_lo_.data() + Dim)},
-      {"node_box_hi", std::vector<int>(node_hi_.data(), node_hi_.data() + Dim)},
-      {"margin_cells", margin_}};
+  trace_.attributes = {{"dimension", Dim},
+                       {"cell_size", grid.h},
+                       {"full_cell_mass", sim.full_cell_mass()},
+                       {"min_acceleration_mass", sim.min_acceleration_mass()},
+                       {"kernel_support", kernel_support(sim.kernel())},
+                       {"density", material.density},
+                       {"viscosity", material.viscosity},
+                       {"node_box_lo", std::vector<int>(node_lo_.data(), node_lo_.data() + Dim)},
+                       {"node_box_hi", std::vector<int>(node_hi_.data(), node_hi_.data() + Dim)},
+                       {"margin_cells", margin_}};
   using trace_detail::field;
   const int weights = static_cast<int>(std::pow(kernel_support(sim.kernel()), Dim));
   for (Stage stage : {Stage::after_p2g, Stage::after_grid_update, Stage::after_g2p, Stage::end_of_step}) {

@@ -4,8 +4,8 @@
 // run's oscillation_period metric uses (analysis/oscillation_period.h).
 #include <omp.h>
 
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -129,8 +129,8 @@ struct Ringing {
 };
 
 Ringing ring(double alpha) {
-  const ks::Scene scene = ks::load_scene(
-      case_path("column_oscillation"), {"end_time=0.3", "solver.bulk_viscosity=" + std::to_string(alpha)});
+  const ks::Scene scene = ks::load_scene(case_path("column_oscillation"),
+                                         {"end_time=0.3", "solver.bulk_viscosity=" + std::to_string(alpha)});
   ks::Simulation<2> sim(scene);
   ks::FloorPressure<2> floor(sim);
   const double initial_energy = sim.measures().total_energy();
@@ -151,7 +151,8 @@ Ringing ring(double alpha) {
 
 // Linear theory (materials/bulk_viscosity.h): rho u_tt = K_t u_yy + mu_b u_yyt damps the quarter-wave mode
 // k = pi / (2 H) at the rate alpha c h k^2 / 2, a log decrement per period of alpha pi^2 h / (2 H). The
-// engine's own damping of that mode (APIC, inviscid) is measured by the same run with alpha = 0 and taken off.
+// engine's own damping of that mode (APIC, inviscid) is measured by the same run with alpha = 0 and taken
+// off.
 TEST_CASE("artificial bulk viscosity damps the column's ringing at the rate of linear theory",
           "[verification][materials]") {
   SingleThread single_thread;

@@ -244,14 +244,14 @@ std::vector<ks::Event> droplet_landing(bool explain_impacts, std::vector<std::ui
   ks_test::SingleThread one;
   nlohmann::json document = json::parse(std::ifstream(case_path("still_water")));
   document["domain"]["size"] = {0.4, 1.2};
-  document["bodies"].push_back({{"material", "water"}, {"min", {0.19, 0.95}}, {"max", {0.2, 0.96}},
-                                {"particles_per_cell", 2}});
-  const ks::Scene scene = ks::parse_scene(
-      document,
-      {"materials.water.K=15000", "end_time=0.42", "output.frame_interval=0", "probes.kick.acceleration_g=10",
-       "probes.kick.deformed_grad_v=1e-9", std::string("probes.kick.explain_impacts=") +
-                                               (explain_impacts ? "true" : "false")},
-      "droplet");
+  document["bodies"].push_back(
+      {{"material", "water"}, {"min", {0.19, 0.95}}, {"max", {0.2, 0.96}}, {"particles_per_cell", 2}});
+  const ks::Scene scene =
+      ks::parse_scene(document,
+                      {"materials.water.K=15000", "end_time=0.42", "output.frame_interval=0",
+                       "probes.kick.acceleration_g=10", "probes.kick.deformed_grad_v=1e-9",
+                       std::string("probes.kick.explain_impacts=") + (explain_impacts ? "true" : "false")},
+                      "droplet");
   ks::Simulation<2> sim(scene);
   droplet.clear();
   for (std::size_t p = 0; p < sim.particles().size(); ++p)

@@ -196,8 +196,10 @@ TEST_CASE("artificial bulk viscosity: isotropic, alpha rho c_t h, blind to isoch
   CHECK(sigma(1, 1) == sigma(0, 0));
   // The stress power sigma : D is the dissipation, positive in expansion and in compression alike.
   const ks::Mat<2> D = 0.5 * (L + L.transpose());
-  CHECK((sigma.array() * D.array()).sum() == Approx(ks::bulk_viscous_dissipation_rate<2>(L, mu_b)).epsilon(1e-14));
-  CHECK(ks::bulk_viscous_dissipation_rate<2>(ks::Mat<2>(-L), mu_b) == ks::bulk_viscous_dissipation_rate<2>(L, mu_b));
+  CHECK((sigma.array() * D.array()).sum() ==
+        Approx(ks::bulk_viscous_dissipation_rate<2>(L, mu_b)).epsilon(1e-14));
+  CHECK(ks::bulk_viscous_dissipation_rate<2>(ks::Mat<2>(-L), mu_b) ==
+        ks::bulk_viscous_dissipation_rate<2>(L, mu_b));
   // Shear and spin (trace-free L) feel nothing.
   ks::Mat<2> isochoric;
   isochoric << 0.7, 1.2, -0.4, -0.7;

@@ -46,10 +46,11 @@ ks::Simulation<2> squeezed_patch(double beta, std::vector<std::uint32_t>& patch,
     "end_time": 1.0,
     "output": {"frame_interval": 0.0}
   })");
-  ks::Scene scene = ks::parse_scene(document,
-                                    {"solver.packing_correction=" + std::to_string(beta),
-                                     std::string("solver.packing_fill_gaps=") + (fill_gaps ? "true" : "false")},
-                                    "patch");
+  ks::Scene scene =
+      ks::parse_scene(document,
+                      {"solver.packing_correction=" + std::to_string(beta),
+                       std::string("solver.packing_fill_gaps=") + (fill_gaps ? "true" : "false")},
+                      "patch");
   ks::Simulation<2> sim(scene);
   ks::Particles<2> particles = sim.particles();
   const ks::Vec<2> centre(0.1, 0.1);
@@ -101,9 +102,10 @@ TEST_CASE("the packing correction leaves still water, compressed by its weight, 
   const std::string fill_gaps = GENERATE(as<std::string>{}, "false", "true");
   INFO("packing_fill_gaps = " << fill_gaps);
   auto positions_after = [&](const std::string& beta) {
-    const ks::Scene scene = ks::load_scene(case_path("still_water"),
-                                           {"end_time=0.1", "output.frame_interval=0", "solver.packing_correction=" + beta,
-                                            "solver.packing_fill_gaps=" + fill_gaps});
+    const ks::Scene scene =
+        ks::load_scene(case_path("still_water"),
+                       {"end_time=0.1", "output.frame_interval=0", "solver.packing_correction=" + beta,
+                        "solver.packing_fill_gaps=" + fill_gaps});
     ks::Simulation<2> sim(scene);
     while (!sim.reached_end_time()) sim.step();
     std::vector<ks::Vec<2>> by_id(sim.particles().size());
@@ -126,8 +128,8 @@ double fill_misfit(const ks::Simulation<2>& sim, double half_width) {
   std::vector<double> phi(grid.node_count(), 0.0);
   const ks::Particles<2>& particles = sim.particles();
   for (std::size_t p = 0; p < particles.size(); ++p) {
-    const ks::Stencil<2, ks::QuadraticBSplineKernel> stencil(ks::QuadraticBSplineKernel{}, particles.position[p],
-                                                            grid.h, grid.cells);
+    const ks::Stencil<2, ks::QuadraticBSplineKernel> stencil(ks::QuadraticBSplineKernel{},
+                                                             particles.position[p], grid.h, grid.cells);
     const int base = grid.index(stencil.base);
     stencil.for_each_node(grid.stride, [&](int offset, double w, const ks::Vec<2>&, const ks::Vec<2>&) {
       phi[base + offset] += w * particles.J[p] * particles.reference_volume[p] / (grid.h * grid.h);
@@ -137,7 +139,8 @@ double fill_misfit(const ks::Simulation<2>& sim, double half_width) {
   int count = 0;
   for (int i = 0; i < static_cast<int>(grid.node_count()); ++i) {
     const ks::Vec<2> x = grid.node_of(i).cast<double>() * grid.h;
-    if ((x - ks::Vec<2>(0.1, 0.1)).cwiseAbs().maxCoeff() <= half_width) sum += (phi[i] - 1.0) * (phi[i] - 1.0), ++count;
+    if ((x - ks::Vec<2>(0.1, 0.1)).cwiseAbs().maxCoeff() <= half_width)
+      sum += (phi[i] - 1.0) * (phi[i] - 1.0), ++count;
   }
   return std::sqrt(sum / count);
 }

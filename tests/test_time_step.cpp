@@ -34,8 +34,9 @@ TEST_CASE("an artificial bulk viscosity caps the CFL number at its diffusion lim
           "[stepper]") {
   ks_test::SingleThread single_thread;
   // alpha = 2: its diffusivity alpha c h allows dt <= h / (2 d alpha c), CFL 0.125, below the scene's 0.2.
-  const ks::Scene scene = ks::load_scene(ks_test::case_path("still_water"),
-                                         {"solver.bulk_viscosity=2", "end_time=0.01", "output.frame_interval=0"});
+  const ks::Scene scene =
+      ks::load_scene(ks_test::case_path("still_water"),
+                     {"solver.bulk_viscosity=2", "end_time=0.01", "output.frame_interval=0"});
   ks::Simulation<2> sim(scene);
   while (!sim.reached_end_time()) {
     sim.step();

@@ -58,8 +58,8 @@ class PackingCorrection {
     fold_into_domain(grid, overfill_, bins.active_range());
     const double cell_volume = std::pow(grid.h, Dim);
     if (!fill_gaps_) {
-      bins.for_each_active_node(grid,
-                                [&](int i) { overfill_[i] = std::max(overfill_[i] / cell_volume - 1.0, 0.0); });
+      bins.for_each_active_node(
+          grid, [&](int i) { overfill_[i] = std::max(overfill_[i] / cell_volume - 1.0, 0.0); });
       mirror_into_ghosts(grid, overfill_, bins.active_range());
       return;
     }

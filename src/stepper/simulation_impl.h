@@ -271,7 +271,8 @@ double Simulation<Dim>::regular_time_step() const {
     if (material_.viscosity > 0.0)  // explicit diffusion limit rho h^2 / (2 d mu)
       dt = std::min(dt, material_.density * grid_.h * grid_.h / (2.0 * Dim * material_.viscosity));
     if (scene_.solver.bulk_viscosity > 0.0)  // its diffusivity alpha c_t h (materials/bulk_viscosity.h)
-      dt = std::min(dt, grid_.h / (2.0 * Dim * scene_.solver.bulk_viscosity * measures_.max_signal_speed_tangent));
+      dt = std::min(
+          dt, grid_.h / (2.0 * Dim * scene_.solver.bulk_viscosity * measures_.max_signal_speed_tangent));
   }
   return dt;
 }
@@ -558,8 +559,7 @@ void Simulation<Dim>::clear_touched_nodes() {
 template <int Dim>
 void Simulation<Dim>::refresh_measures() {
   const MeasureInputs inputs{material_.density, material_.viscosity, scene_.solver.bulk_viscosity * grid_.h,
-                             material_.K,
-                             scene_.solver.wave_speed == WaveSpeedKind::initial_K};
+                             material_.K, scene_.solver.wave_speed == WaveSpeedKind::initial_K};
   measures_ = std::visit(
       [&](const auto& eos) { return measure_state(particles_, eos, inputs, gravity_, domain_size_); }, eos_);
 }

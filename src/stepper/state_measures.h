@@ -87,9 +87,11 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
         if (in.initial_K_signal)
           s.max_initial = std::max(s.max_initial, std::sqrt(in.K * J_over_rho0) + speed);
         if (bulk_viscous)
-          s.dissipation += J * V0 * bulk_viscous_dissipation_rate(
-              particles.velocity_gradient[p],
-              bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J, eos_point.tangent_bulk_modulus));
+          s.dissipation +=
+              J * V0 *
+              bulk_viscous_dissipation_rate(
+                  particles.velocity_gradient[p],
+                  bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J, eos_point.tangent_bulk_modulus));
       }
       if (viscous)
         s.dissipation += J * V0 * viscous_dissipation_rate(particles.velocity_gradient[p], in.viscosity);
