@@ -1,6 +1,6 @@
 #pragma once
-// The command line the benchmarks share: [--steps N] [--repeats R] [--set a.b=v ...] [--full], and their
-// median.
+// The command line the benchmarks share: [--steps N] [--repeats R] [--set a.b=v ...] [--full] [--only TEXT],
+// and their median.
 #include <algorithm>
 #include <cstring>
 #include <string>
@@ -12,10 +12,11 @@ struct Options {
   int steps, repeats = 5;
   std::vector<std::string> overrides;
   bool full = false;  // --full: whole runs of the reference case rather than a window of steps
+  std::string only;   // --only TEXT: just the variants whose name contains TEXT (profiling one scheme)
 };
 
 inline Options parse_options(int argc, char** argv, int default_steps) {
-  Options options{default_steps, 5, {}, false};
+  Options options{default_steps, 5, {}, false, {}};
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--steps") && a + 1 < argc)
       options.steps = std::stoi(argv[++a]);
@@ -25,6 +26,8 @@ inline Options parse_options(int argc, char** argv, int default_steps) {
       options.overrides.push_back(argv[++a]);
     else if (!std::strcmp(argv[a], "--full"))
       options.full = true;
+    else if (!std::strcmp(argv[a], "--only") && a + 1 < argc)
+      options.only = argv[++a];
   }
   return options;
 }

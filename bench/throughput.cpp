@@ -1,7 +1,7 @@
 // Throughput benchmark (not a test): particle-steps per second of the engine alone (no series, frames or
 // probes) on the reference case, per variant, on 1 and 2 threads, as the median of several repeats, and
 // the memory the particles and the grid take.
-//   build/bin/kickscope_bench [--steps N] [--repeats R] [--set a.b=v ...]
+//   build/bin/kickscope_bench [--steps N] [--repeats R] [--set a.b=v ...] [--only TEXT]
 #include <fmt/format.h>
 #include <omp.h>
 
@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
   fmt::print("{:<40} {:>14} {:>14} {:>8} {:>10}\n", "variant", "1 thread M/s", "2 threads M/s", "speedup",
              "B/particle");
   for (const Variant& variant : variants) {
+    if (variant.name.find(options.only) == std::string::npos) continue;
     std::vector<std::string> overrides = variant.overrides;
     overrides.insert(overrides.end(), extra.begin(), extra.end());
     const ks::Scene scene =

@@ -22,6 +22,8 @@
 // particles are also drawn into gaps, where they fill less than their volumes (at K of 1.5 MPa and more
 // the dam break's interior ends up filled to 0.94-0.96 with the over-fill alone, and the pressure that
 // holds such a spread arrangement up is off by the same fraction).
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -50,9 +52,10 @@ class PackingCorrection {
   template <class Kernel>
   void measure(const Kernel& kernel, const Particles<Dim>& particles, const ParticleBins<Dim>& bins,
                const Grid<Dim>& grid) {
-    const std::size_t n = particles.size();
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
     volume_per_mass_.resize(n);
-    for (std::size_t p = 0; p < n; ++p)
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t p = 0; p < n; ++p)
       volume_per_mass_[p] = particles.J[p] * particles.reference_volume[p] / particles.mass[p];
     p2g_mass_weighted(kernel, particles, volume_per_mass_, bins, grid, overfill_);
     fold_into_domain(grid, overfill_, bins.active_range());
@@ -69,14 +72,15 @@ class PackingCorrection {
     // be pulled in (with the 3 x 3 neighbours alone the row below the surface row would be).
     bins.for_each_active_node(grid, [&](int i) { fill_[i] = overfill_[i] / cell_volume - 1.0; });
     mirror_into_ghosts(grid, fill_, bins.active_range());
+    constexpr int neighbours = Dim == 2 ? 25 : 125;
+    int offsets[neighbours];  // of the nodes within two along every axis
+    for (int k = 0; k < neighbours; ++k) {
+      offsets[k] = 0;
+      for (int d = 0, rest = k; d < Dim; ++d, rest /= 5) offsets[k] += (rest % 5 - 2) * grid.stride[d];
+    }
     bins.for_each_active_node(grid, [&](int i) {
-      const IVec<Dim> node = grid.node_of(i);
-      bool inside = grid.is_physical(node);
-      for (int k = 0; inside && k < (Dim == 2 ? 25 : 125); ++k) {
-        int neighbour = i, rest = k;
-        for (int d = 0; d < Dim; ++d) neighbour += (rest % 5 - 2) * grid.stride[d], rest /= 5;
-        inside = fill_[neighbour] >= -0.5;
-      }
+      bool inside = grid.is_physical(grid.node_of(i));
+      for (int k = 0; inside && k < neighbours; ++k) inside = fill_[i + offsets[k]] >= -0.5;
       overfill_[i] = inside ? fill_[i] : std::max(fill_[i], 0.0);
     });
     mirror_into_ghosts(grid, overfill_, bins.active_range());
@@ -90,15 +94,25 @@ class PackingCorrection {
     const double h = grid.h, inv_h = 1.0 / grid.h;
     const double scale = beta_ * std::min(effective_cfl, 1.0) * h * h;
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t p = 0; p < n; ++p) {
-      const Stencil<Dim, Kernel> stencil(kernel, particles.position[p], h, inv_h, grid.cells);
-      const int base = grid.index(stencil.base);
-      Vec<Dim> gradient = Vec<Dim>::Zero();
-      stencil.for_each_node(grid.stride, [&](int offset, double, const Vec<Dim>& grad_w, const Vec<Dim>&) {
-        gradient += overfill_[base + offset] * grad_w;
-      });
-      particles.position[p] -= scale * gradient;
+    const double* const overfill = overfill_.data();  // a local copy: the position stores may alias it
+#pragma omp parallel
+    {
+      // An equal contiguous share per thread, its stencils formed ahead (kernels/stencil.h): each
+      // particle's shift is its own, so any split gives the same result.
+      const std::ptrdiff_t threads = omp_get_num_threads(), thread = omp_get_thread_num();
+      const std::ptrdiff_t begin = n * thread / threads, end = n * (thread + 1) / threads;
+      const auto particle_of = [](std::ptrdiff_t k) { return k; };
+      StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h,
+                                                                 grid.cells, particle_of, begin, end);
+      for (std::ptrdiff_t p = begin; p < end; ++p) {
+        const Stencil<Dim, Kernel>& stencil = stencils[p];
+        const int base = grid.index(stencil.base);
+        Vec<Dim> gradient = Vec<Dim>::Zero();
+        stencil.for_each_node(grid.stride, [&](int offset, double, const Vec<Dim>& grad_w, const Vec<Dim>&) {
+          gradient += overfill[base + offset] * grad_w;
+        });
+        particles.position[p] -= scale * gradient;
+      }
     }
     bins.for_each_active_node(grid, [&](int i) { overfill_[i] = 0.0; });
     if (fill_gaps_) bins.for_each_active_node(grid, [&](int i) { fill_[i] = 0.0; });

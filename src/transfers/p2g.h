@@ -102,11 +102,20 @@ void p2g_mass_weighted(const Kernel& kernel, const Particles<Dim>& particles, co
                        const ParticleBins<Dim>& bins, const Grid<Dim>& grid, std::vector<T>& nodal) {
   for_each_stencil_colored(
       kernel, particles, bins, grid, [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
+        T* const nodal_data = nodal.data();  // a local copy: the stores may alias the vector's pointer
         const int base = grid.index(stencil.base);
         const T mq = particles.mass[p] * q[p];
-        stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
-          nodal[base + offset] += w * mq;
-        });
+        if constexpr (Dim == 2) {
+          for (int b = 0; b < Kernel::support; ++b) {
+            const int row = base + b * grid.stride[1];
+            for (int a = 0; a < Kernel::support; ++a)
+              nodal_data[row + a] += (stencil.w[0][a] * stencil.w[1][b]) * mq;
+          }
+        } else {
+          stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
+            nodal_data[base + offset] += w * mq;
+          });
+        }
       });
 }
 
