@@ -3,8 +3,18 @@
 // from the engine); this probe adds the budget residual E(t) + D(t) - E(0) and the rise of E + D above
 // its lowest value in the last `window_steps` steps, as a fraction of |E(0)|. With fixed frictionless
 // walls E + D can only fall (PIC damping, unresolved dissipation); a rise is energy from nowhere.
+// The residual is split by where it arises, cumulatively (the two parts sum to it):
+//   residual_transfers  the kinetic energy the transfers lose, summed over steps: K_grid - K_particles at P2G
+//                       plus K_particles - K_grid(v^{n+1}) at G2P (K_grid = sum 1/2 m_i |v_i|^2 over the
+//                       domain, K_particles = sum 1/2 m_p |v_p|^2; PIC loses at both, APIC and FLIP in the
+//                       round trip; the APIC particles' affine motion is not in K_particles, so the two
+//                       halves alone mean little there),
+//   residual_rest       the rest: the grid's work against the change of gravitational and stored energy and
+//                       the dissipation (a consistent force update makes it ~0), and any correction of the
+//                       state (cell_J, the packing shift).
 // Event: the rise passes `rise_fraction`.
 #include <deque>
+#include <optional>
 #include <utility>
 
 #include "probes/probe.h"
@@ -20,17 +30,34 @@ class EnergyProbe final : public Probe<Dim> {
   }
 
   const char* name() const override { return "energy"; }
-  bool watches(Stage stage) const override { return stage == Stage::end_of_step; }
-  std::vector<std::string> columns() const override { return {"budget_residual", "window_rise"}; }
+  bool watches(Stage stage) const override {
+    return stage == Stage::end_of_step || stage == Stage::after_p2g || stage == Stage::after_grid_update;
+  }
+  std::vector<std::string> columns() const override {
+    return {"budget_residual", "window_rise", "residual_transfers", "residual_rest"};
+  }
   void append_values(std::vector<double>& row) const override {
     row.push_back(residual_);
     row.push_back(rise_);
+    row.push_back(residual_transfers_);
+    row.push_back(residual_ - residual_transfers_);
   }
   // The last rise, a fraction of |E(0)| (the kick detector reads it).
   double rise() const { return rise_; }
   double rise_threshold() const { return spec_.rise_fraction; }
+  double residual_transfers() const { return residual_transfers_; }
 
   void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+    if (stage == Stage::after_p2g) {  // the measures are still the start of the step's
+      residual_transfers_ += grid_kinetic_energy(sim, sim.grid().velocity) - sim.measures().kinetic_energy;
+      return;
+    }
+    if (stage == Stage::after_grid_update) {
+      updated_grid_kinetic_ = grid_kinetic_energy(sim, sim.grid().velocity_new);
+      return;
+    }
+    if (updated_grid_kinetic_) residual_transfers_ += sim.measures().kinetic_energy - *updated_grid_kinetic_;
+    updated_grid_kinetic_.reset();
     const double budget = sim.measures().total_energy() + sim.dissipated_energy();
     residual_ = budget - initial_;
     record(sim.clock().step, budget);
@@ -54,15 +81,33 @@ class EnergyProbe final : public Probe<Dim> {
   }
 
   nlohmann::json save() const override {
-    return {initial_, scale_, residual_, rise_, window_, alarm_.save()};
+    return {initial_, scale_, residual_, rise_, window_, alarm_.save(), residual_transfers_};
   }
   void load(const nlohmann::json& memory) override {
     initial_ = memory[0], scale_ = memory[1], residual_ = memory[2], rise_ = memory[3];
     window_ = memory[4].get<std::deque<std::pair<std::int64_t, double>>>();
     alarm_.load(memory[5]);
+    // Checkpoints written before the split carry no parts: all of the residual so far counts as the rest.
+    residual_transfers_ = memory.size() > 6 ? memory[6].get<double>() : 0.0;
   }
 
  private:
+  // The domain's share: a wall node holds its own mirror image too (boundary/symmetry_planes.h: its mass
+  // doubles), so half of it is the domain's, a quarter of a corner node.
+  // Over the nodes the particles touched this step (the others hold no mass).
+  static double grid_kinetic_energy(const Simulation<Dim>& sim, const std::vector<Vec<Dim>>& velocity) {
+    const Grid<Dim>& grid = sim.grid();
+    double energy = 0.0;
+    for_each_physical_node(sim.active_nodes(), grid.cells, [&](const IVec<Dim>& node) {
+      double share = 0.5;
+      for (int d = 0; d < Dim; ++d)
+        if (node[d] == 0 || node[d] == grid.cells[d]) share *= 0.5;
+      const int i = grid.index(node);
+      energy += share * grid.mass[i] * velocity[i].squaredNorm();
+    });
+    return energy;
+  }
+
   // Keeps the window's minimum at the front: a deque of increasing values (amortised O(1) per step).
   void record(std::int64_t step, double value) {
     while (!window_.empty() && window_.back().second >= value) window_.pop_back();
@@ -73,6 +118,8 @@ class EnergyProbe final : public Probe<Dim> {
   ProbesSpec::Energy spec_;
   double initial_, scale_;
   double residual_ = 0.0, rise_ = 0.0;
+  double residual_transfers_ = 0.0;
+  std::optional<double> updated_grid_kinetic_;  // K_grid(v^{n+1}) of the step in progress
   std::deque<std::pair<std::int64_t, double>> window_;
   Alarm alarm_;
 };

@@ -36,8 +36,7 @@ class ProbeSet final : public StageObserver<Dim> {
           std::numeric_limits<double>::infinity();
     scan_ = std::make_unique<ParticleScan<Dim>>(sim, limits);
     if (spec.small_mass.enabled) add(std::make_unique<SmallMassProbe<Dim>>(spec.small_mass, scales));
-    EnergyProbe<Dim>* energy = nullptr;
-    if (spec.energy.enabled) energy = add(std::make_unique<EnergyProbe<Dim>>(spec.energy, sim));
+    if (spec.energy.enabled) energy_ = add(std::make_unique<EnergyProbe<Dim>>(spec.energy, sim));
     if (spec.f_condition.enabled) add(std::make_unique<FConditionProbe<Dim>>(spec.f_condition, *scan_));
     if (spec.grid_crossing.enabled)
       add(std::make_unique<GridCrossingProbe<Dim>>(spec.grid_crossing, sim, *scan_));
@@ -47,7 +46,8 @@ class ProbeSet final : public StageObserver<Dim> {
     add(std::make_unique<IntegrityProbe<Dim>>(*scan_));
     if (spec.pressure_noise.enabled)
       add(std::make_unique<PressureNoiseProbe<Dim>>(spec.pressure_noise, scales, scene));
-    if (spec.kick.enabled) detector_ = std::make_unique<KickDetector<Dim>>(spec.kick, scales, *scan_, energy);
+    if (spec.kick.enabled)
+      detector_ = std::make_unique<KickDetector<Dim>>(spec.kick, scales, *scan_, energy_);
   }
 
   // The fields the engine must compute for these probes.
@@ -100,6 +100,7 @@ class ProbeSet final : public StageObserver<Dim> {
   }
 
   const EventLog& log() const { return log_; }
+  const EnergyProbe<Dim>* energy() const { return energy_; }  // null when probes.energy is off
   bool kicked() const { return detector_ && detector_->kicked(); }
   std::size_t kicks() const { return detector_ ? static_cast<std::size_t>(detector_->kicks()) : 0; }
   // Events per probe (the kick detector's under "kick_detector"), for the summary.
@@ -122,6 +123,7 @@ class ProbeSet final : public StageObserver<Dim> {
   std::unique_ptr<ParticleScan<Dim>> scan_;
   std::vector<std::unique_ptr<Probe<Dim>>> probes_;
   std::unique_ptr<KickDetector<Dim>> detector_;
+  EnergyProbe<Dim>* energy_ = nullptr;
   EventLog log_;
   std::size_t step_first_event_ = 0;
 };

@@ -185,5 +185,9 @@ TEST_CASE("summary metrics: the energy budget error is series.csv's, and the pro
 
   probed.erase("peak_memory_bytes");
   unprobed.erase("peak_memory_bytes");
+  // The energy probe adds its own figure, the transfers' part of the residual, and changes no other.
+  CHECK(probed["energy_residual_transfers"].get<double>() < 0.0);  // APIC's round trip dissipates
+  CHECK_FALSE(unprobed.contains("energy_residual_transfers"));
+  probed.erase("energy_residual_transfers");
   CHECK(probed == unprobed);
 }

@@ -238,3 +238,65 @@ TEST_CASE("probe values and events are the same for any thread count", "[probes]
     REQUIRE(one.first[k] == two.first[k]);
   }
 }
+
+TEST_CASE("the energy probe splits the budget residual: the transfers' loss, PIC's at both", "[probes]") {
+  ks_test::SingleThread one;
+  // PIC: the grid velocity is a mass-weighted mean of the particles' (P2G) and the particles' a
+  // weighted mean of the nodes' (G2P); by Jensen's inequality with weights that sum to one, neither
+  // mean carries more kinetic energy than what it averages, so PIC loses at both transfers.
+  for (const char* transfer : {"pic", "apic", "flip"}) {
+    const ks::Scene scene =
+        ks::load_scene(case_path("dam_break"), {std::string("solver.transfer=") + transfer});
+    ks::Simulation<2> sim(scene);
+    ks::ProbesSpec::Energy spec;
+    ks::EnergyProbe<2> probe(spec, sim);
+    struct Watch final : ks::StageObserver<2> {
+      ks::EnergyProbe<2>& probe;
+      ks::EventLog log;
+      double particle_kinetic = 0.0, grid_kinetic = 0.0, updated_grid_kinetic = 0.0;
+      explicit Watch(ks::EnergyProbe<2>& p) : probe(p) {}
+      // Over the physical nodes; a wall node holds its mirror image too, so half of it is the domain's.
+      static double kinetic(const ks::Grid<2>& grid, const std::vector<ks::Vec<2>>& v) {
+        double k = 0.0;
+        for (int j = 0; j <= grid.cells[1]; ++j)
+          for (int i = 0; i <= grid.cells[0]; ++i) {
+            const int n = grid.index({i, j});
+            const double share =
+                (i == 0 || i == grid.cells[0] ? 0.5 : 1.0) * (j == 0 || j == grid.cells[1] ? 0.5 : 1.0);
+            k += share * 0.5 * grid.mass[n] * v[n].squaredNorm();
+          }
+        return k;
+      }
+      void at_stage(ks::Stage stage, const ks::Simulation<2>& sim) override {
+        if (stage == ks::Stage::after_p2g) {
+          particle_kinetic = sim.measures().kinetic_energy;
+          grid_kinetic = kinetic(sim.grid(), sim.grid().velocity);
+        }
+        if (stage == ks::Stage::after_grid_update)
+          updated_grid_kinetic = kinetic(sim.grid(), sim.grid().velocity_new);
+        if (probe.watches(stage)) probe.observe(stage, sim, log);
+      }
+    } watch(probe);
+    sim.set_observer(&watch, {});
+    const double initial = sim.measures().total_energy();
+    double transfers = 0.0;
+    for (int s = 0; s < 400; ++s) {
+      sim.step();
+      transfers += (watch.grid_kinetic - watch.particle_kinetic) +
+                   (sim.measures().kinetic_energy - watch.updated_grid_kinetic);
+      std::vector<double> row;
+      probe.append_values(row);  // budget_residual, window_rise, residual_transfers, residual_rest
+      REQUIRE(row[0] == Approx(sim.measures().total_energy() + sim.dissipated_energy() - initial));
+      REQUIRE(row[2] == Approx(transfers).margin(1e-12));
+      REQUIRE(row[2] + row[3] == Approx(row[0]).margin(1e-9));
+      if (std::string(transfer) == "pic") {
+        REQUIRE(watch.grid_kinetic <= watch.particle_kinetic * (1.0 + 1e-12));
+        REQUIRE(sim.measures().kinetic_energy <= watch.updated_grid_kinetic * (1.0 + 1e-12));
+      }
+    }
+    std::vector<double> row;
+    probe.append_values(row);
+    INFO(transfer << ": transfers " << row[2] << " J, rest " << row[3] << " J");
+    CHECK(row[2] < 0.0);  // 0.35 s of collapse: every transfer dissipates
+  }
+}

@@ -331,6 +331,8 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options, cons
         {"frames_written", frames.frames_written()}}},
       {"version", KICKSCOPE_VERSION}};
   summary["metrics"].update(metrics.json(scene));
+  if (probes && probes->energy())
+    summary["metrics"]["energy_residual_transfers"] = probes->energy()->residual_transfers();
   if (!reason.empty()) summary["reason"] = reason;
   if (resumed_at)
     summary["resumed_from"] = {{"checkpoint", options.resume_from.string()},
@@ -420,8 +422,12 @@ std::string format_summary(const nlohmann::json& s, const std::filesystem::path&
       "  energy      kinetic {:.4g} J, gravitational {:.4g} J, stored {:.4g} J, dissipated {:.4g} J\n",
       m["kinetic_energy"].get<double>(), m["gravitational_energy"].get<double>(),
       m["stored_energy"].get<double>(), m["dissipated_energy"].get<double>());
-  text += fmt::format("              budget residual E + D - E0 = {:.4g} J (E0 = {:.6g} J)\n",
-                      m["energy_budget_residual"].get<double>(), m["initial_total_energy"].get<double>());
+  text += fmt::format(
+      "              budget residual E + D - E0 = {:.4g} J (E0 = {:.6g} J){}\n",
+      m["energy_budget_residual"].get<double>(), m["initial_total_energy"].get<double>(),
+      m.contains("energy_residual_transfers")
+          ? fmt::format(", of it the transfers {:.4g} J", m["energy_residual_transfers"].get<double>())
+          : "");
   text += fmt::format("  extremes    J in [{:.4f}, {:.4f}], max speed {:.3f} m/s, max effective CFL {:.3f}\n",
                       m["min_J"].get<double>(), m["max_J"].get<double>(), m["max_speed"].get<double>(),
                       m["max_effective_cfl"].get<double>());
