@@ -92,18 +92,18 @@ class EnergyProbe final : public Probe<Dim> {
   }
 
  private:
-  // The domain's share: a wall node holds its own mirror image too (boundary/symmetry_planes.h: its mass
-  // doubles), so half of it is the domain's, a quarter of a corner node.
-  // Over the nodes the particles touched this step (the others hold no mass).
+  // sum 1/2 m_i |v_i|^2 over the nodes the particles touched this step (the others hold no mass), each
+  // node by the domain's share of it: a wall node holds its own mirror image too (boundary/symmetry_planes.h:
+  // its mass doubles), so half of it is the domain's, a quarter of a corner node.
   static double grid_kinetic_energy(const Simulation<Dim>& sim, const std::vector<Vec<Dim>>& velocity) {
     const Grid<Dim>& grid = sim.grid();
     double energy = 0.0;
     for_each_physical_node(sim.active_nodes(), grid.cells, [&](const IVec<Dim>& node) {
-      double share = 0.5;
+      double share = 1.0;
       for (int d = 0; d < Dim; ++d)
         if (node[d] == 0 || node[d] == grid.cells[d]) share *= 0.5;
       const int i = grid.index(node);
-      energy += share * grid.mass[i] * velocity[i].squaredNorm();
+      energy += 0.5 * share * grid.mass[i] * velocity[i].squaredNorm();
     });
     return energy;
   }

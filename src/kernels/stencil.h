@@ -1,6 +1,8 @@
 #pragma once
 // The tensor-product stencil of one particle: the one small interface every transfer uses
 // ("find the nodes and their weights", as Uintah's ParticleInterpolator).
+#include <omp.h>
+
 #include <algorithm>
 #include <cstddef>
 #include <type_traits>
@@ -126,5 +128,24 @@ class StencilsAhead {
   std::ptrdiff_t first_, next_batch_, end_;
   Stencil<Dim, Kernel> stencils_[batch];
 };
+
+// Calls f(p, stencil of particle p) for every particle p < count, in parallel: an equal contiguous share per
+// thread, each share's stencils formed ahead. For updates that are each particle's own (gathers from the
+// grid, moves), so any split gives the same result; f may move particle p itself, whose stencil is formed
+// before f sees it.
+template <int Dim, class Kernel, class F>
+void for_each_stencil_in_order(const Kernel& kernel, const std::vector<Vec<Dim>>& position, double h,
+                               const IVec<Dim>& cells, std::ptrdiff_t count, F&& f) {
+  const double inv_h = 1.0 / h;
+#pragma omp parallel
+  {
+    const std::ptrdiff_t threads = omp_get_num_threads(), thread = omp_get_thread_num();
+    const std::ptrdiff_t begin = count * thread / threads, end = count * (thread + 1) / threads;
+    const auto particle_of = [](std::ptrdiff_t k) { return k; };
+    StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, position, h, inv_h, cells, particle_of,
+                                                               begin, end);
+    for (std::ptrdiff_t p = begin; p < end; ++p) f(p, stencils[p]);
+  }
+}
 
 }  // namespace ks

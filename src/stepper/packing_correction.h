@@ -22,8 +22,6 @@
 // particles are also drawn into gaps, where they fill less than their volumes (at K of 1.5 MPa and more
 // the dam break's interior ends up filled to 0.94-0.96 with the over-fill alone, and the pressure that
 // holds such a spread arrangement up is off by the same fraction).
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -91,29 +89,19 @@ class PackingCorrection {
   template <class Kernel>
   void shift(const Kernel& kernel, double effective_cfl, const ParticleBins<Dim>& bins, const Grid<Dim>& grid,
              Particles<Dim>& particles) {
-    const double h = grid.h, inv_h = 1.0 / grid.h;
-    const double scale = beta_ * std::min(effective_cfl, 1.0) * h * h;
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
+    const double scale = beta_ * std::min(effective_cfl, 1.0) * grid.h * grid.h;
     const double* const overfill = overfill_.data();  // a local copy: the position stores may alias it
-#pragma omp parallel
-    {
-      // An equal contiguous share per thread, its stencils formed ahead (kernels/stencil.h): each
-      // particle's shift is its own, so any split gives the same result.
-      const std::ptrdiff_t threads = omp_get_num_threads(), thread = omp_get_thread_num();
-      const std::ptrdiff_t begin = n * thread / threads, end = n * (thread + 1) / threads;
-      const auto particle_of = [](std::ptrdiff_t k) { return k; };
-      StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h,
-                                                                 grid.cells, particle_of, begin, end);
-      for (std::ptrdiff_t p = begin; p < end; ++p) {
-        const Stencil<Dim, Kernel>& stencil = stencils[p];
-        const int base = grid.index(stencil.base);
-        Vec<Dim> gradient = Vec<Dim>::Zero();
-        stencil.for_each_node(grid.stride, [&](int offset, double, const Vec<Dim>& grad_w, const Vec<Dim>&) {
-          gradient += overfill[base + offset] * grad_w;
+    for_each_stencil_in_order(
+        kernel, particles.position, grid.h, grid.cells, static_cast<std::ptrdiff_t>(particles.size()),
+        [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
+          const int base = grid.index(stencil.base);
+          Vec<Dim> gradient = Vec<Dim>::Zero();
+          stencil.for_each_node(grid.stride,
+                                [&](int offset, double, const Vec<Dim>& grad_w, const Vec<Dim>&) {
+                                  gradient += overfill[base + offset] * grad_w;
+                                });
+          particles.position[p] -= scale * gradient;
         });
-        particles.position[p] -= scale * gradient;
-      }
-    }
     bins.for_each_active_node(grid, [&](int i) { overfill_[i] = 0.0; });
     if (fill_gaps_) bins.for_each_active_node(grid, [&](int i) { fill_[i] = 0.0; });
   }

@@ -10,9 +10,6 @@
 //   deformation  L_p = sum_i v_i (grad w_ip)^T from a velocity field the scheme names, then
 //                J: J <- J (1 + dt tr L)   (the linear form, so that J <= 0 shows up rather than hiding)
 //                F: F <- (I + dt L) F;  F_exp2: F <- (I + A + A^2/2) F, A = dt L  (J stays positive)
-#include <omp.h>
-
-#include <cstdint>
 #include <vector>
 
 #include "kernels/stencil.h"
@@ -132,63 +129,52 @@ template <int Dim, class Kernel, VelocityRule Rule, DeformationKind Deformation,
           bool DeformationFromMotion>
 void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt, const Grid<Dim>& grid,
                    Particles<Dim>& particles) {
-  const int count = static_cast<int>(particles.size());
-  const double h = grid.h, inv_h = 1.0 / grid.h;
-  const IVec<Dim> cells = grid.cells;
-#pragma omp parallel
-  {
-    // An equal contiguous share per thread (each particle's update is its own: any split gives the same).
-    const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
-    const int begin = static_cast<int>(std::int64_t(count) * thread / threads);
-    const int end = static_cast<int>(std::int64_t(count) * (thread + 1) / threads);
-    const auto particle_of = [](std::ptrdiff_t k) { return k; };
-    StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h, cells,
-                                                               particle_of, begin, end);
-    for (int p = begin; p < end; ++p) {
-      const Stencil<Dim, Kernel>& stencil = stencils[p];
-      const int base = grid.index(stencil.base);
-      G2PSums<Dim> sums;
-      if constexpr (Dim == 2)
-        accumulate_2d<Kernel, Rule, Parts, DeformationFromMotion>(stencil, base, grid.stride[1], fields,
-                                                                  sums);
-      else
-        accumulate_generic<Dim, Kernel, Rule, Parts>(stencil, base, grid.stride, fields, sums);
-      if constexpr (Parts.velocity) {
-        if constexpr (Rule == VelocityRule::pic) particles.velocity[p] = sums.v_pic;
-        if constexpr (Rule == VelocityRule::flip_family)
-          particles.velocity[p] = fields.flip_weight * particles.velocity[p] + sums.v_flip;
-        if constexpr (Rule == VelocityRule::apic) {
-          particles.velocity[p] = sums.v_pic;
-          if constexpr (Kernel::affine_from_gradient) {
-            particles.affine[p] = sums.B;
-          } else if constexpr (Kernel::inertia_in_cells > 0.0) {
-            particles.affine[p] = (inv_h * inv_h / Kernel::inertia_in_cells) * sums.B;
-          } else {
-            const Vec<Dim> D = stencil.inertia();
-            for (int d = 0; d < Dim; ++d) particles.affine[p].col(d) = sums.B.col(d) / D[d];
+  const double inv_h = 1.0 / grid.h;
+  for_each_stencil_in_order(
+      kernel, particles.position, grid.h, grid.cells, static_cast<std::ptrdiff_t>(particles.size()),
+      [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
+        const int base = grid.index(stencil.base);
+        G2PSums<Dim> sums;
+        if constexpr (Dim == 2)
+          accumulate_2d<Kernel, Rule, Parts, DeformationFromMotion>(stencil, base, grid.stride[1], fields,
+                                                                    sums);
+        else
+          accumulate_generic<Dim, Kernel, Rule, Parts>(stencil, base, grid.stride, fields, sums);
+        if constexpr (Parts.velocity) {
+          if constexpr (Rule == VelocityRule::pic) particles.velocity[p] = sums.v_pic;
+          if constexpr (Rule == VelocityRule::flip_family)
+            particles.velocity[p] = fields.flip_weight * particles.velocity[p] + sums.v_flip;
+          if constexpr (Rule == VelocityRule::apic) {
+            particles.velocity[p] = sums.v_pic;
+            if constexpr (Kernel::affine_from_gradient) {
+              particles.affine[p] = sums.B;
+            } else if constexpr (Kernel::inertia_in_cells > 0.0) {
+              particles.affine[p] = (inv_h * inv_h / Kernel::inertia_in_cells) * sums.B;
+            } else {
+              const Vec<Dim> D = stencil.inertia();
+              for (int d = 0; d < Dim; ++d) particles.affine[p].col(d) = sums.B.col(d) / D[d];
+            }
           }
         }
-      }
-      if constexpr (Parts.position) particles.position[p] += dt * sums.v_pic;
-      if constexpr (Parts.deformation) {
-        const Mat<Dim>& L = sums.L;
-        if constexpr (Deformation == DeformationKind::J) {
-          particles.J[p] *= 1.0 + dt * L.trace();
-          if (fields.observed_F)
-            (*fields.observed_F)[p] = (Mat<Dim>::Identity() + dt * L) * (*fields.observed_F)[p];
-        } else {
-          Mat<Dim>& F = particles.deformation_gradient[p];
-          const Mat<Dim> A = dt * L;
-          if constexpr (Deformation == DeformationKind::F)
-            F = (Mat<Dim>::Identity() + A) * F;
-          else
-            F = (Mat<Dim>::Identity() + A + 0.5 * A * A) * F;
-          particles.J[p] = F.determinant();
+        if constexpr (Parts.position) particles.position[p] += dt * sums.v_pic;
+        if constexpr (Parts.deformation) {
+          const Mat<Dim>& L = sums.L;
+          if constexpr (Deformation == DeformationKind::J) {
+            particles.J[p] *= 1.0 + dt * L.trace();
+            if (fields.observed_F)
+              (*fields.observed_F)[p] = (Mat<Dim>::Identity() + dt * L) * (*fields.observed_F)[p];
+          } else {
+            Mat<Dim>& F = particles.deformation_gradient[p];
+            const Mat<Dim> A = dt * L;
+            if constexpr (Deformation == DeformationKind::F)
+              F = (Mat<Dim>::Identity() + A) * F;
+            else
+              F = (Mat<Dim>::Identity() + A + 0.5 * A * A) * F;
+            particles.J[p] = F.determinant();
+          }
+          if (fields.velocity_gradient) (*fields.velocity_gradient)[p] = L;
         }
-        if (fields.velocity_gradient) (*fields.velocity_gradient)[p] = L;
-      }
-    }
-  }
+      });
 }
 
 }  // namespace detail
@@ -210,19 +196,16 @@ void g2p(const Kernel& kernel, const G2PFields<Dim>& fields, double dt, const Gr
 template <int Dim, class Kernel, class T>
 void g2p_interpolate(const Kernel& kernel, const std::vector<T>& nodal, const Grid<Dim>& grid,
                      const Particles<Dim>& particles, std::vector<T>& q) {
-  const int count = static_cast<int>(particles.size());
-  const double h = grid.h, inv_h = 1.0 / grid.h;
-  const IVec<Dim> cells = grid.cells;
-#pragma omp parallel for schedule(static)
-  for (int p = 0; p < count; ++p) {
-    const Stencil<Dim, Kernel> stencil(kernel, particles.position[p], h, inv_h, cells);
-    const int base = grid.index(stencil.base);
-    T sum = zero_of<T>();
-    stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
-      sum += w * nodal[base + offset];
-    });
-    q[p] = sum;
-  }
+  for_each_stencil_in_order(
+      kernel, particles.position, grid.h, grid.cells, static_cast<std::ptrdiff_t>(particles.size()),
+      [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
+        const int base = grid.index(stencil.base);
+        T sum = zero_of<T>();
+        stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
+          sum += w * nodal[base + offset];
+        });
+        q[p] = sum;
+      });
 }
 
 }  // namespace ks
