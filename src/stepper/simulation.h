@@ -90,8 +90,11 @@ class Simulation {
   std::vector<double> particle_pressures() const;
   void particle_pressures(std::vector<double>& pressures) const;
   // Write access for tools that set a state up (restoring a checkpoint, a test's perturbation);
-  // observers only ever get the const simulation.
-  Particles<Dim>& mutable_particles() { return particles_; }
+  // observers only ever get the const simulation. The next step forms its stresses from what they set.
+  Particles<Dim>& mutable_particles() {
+    volume_stress_current_ = false;
+    return particles_;
+  }
   // Puts the run back in a state it had (a checkpoint): particles, clock, the dissipated energy and the
   // re-sort count; the measures are recomputed from them. The particles must be this scene's.
   void restore(Particles<Dim> particles, const Clock& clock, double dissipated_energy, std::uint64_t resorts);
@@ -117,6 +120,7 @@ class Simulation {
   void compute_volume_stress();
   void compute_grid_velocity();
   void apply_grid_forces(double dt);
+  void compute_grid_velocity_and_apply_forces(double dt);
   template <class Kernel>
   G2PFields<Dim> transfer_fields(const Kernel& kernel);
   template <class Kernel>
@@ -144,6 +148,8 @@ class Simulation {
 
   // Per-step work arrays (not state: derived from the state at the start of each step).
   std::vector<Mat<Dim>> volume_stress_;  // V_p sigma_p
+  bool stress_with_measures_ = false;    // whether the measures' pass forms V_p sigma_p for the next step
+  bool volume_stress_current_ = false;   // whether volume_stress_ is that of the particles as they are
   std::vector<double> pressure_, smoothed_pressure_;
   std::vector<Vec<Dim>> xpic_particle_, xpic_previous_, xpic_next_;
 

@@ -158,6 +158,10 @@ Simulation<Dim>::Simulation(const Scene& scene)
   }
 
   volume_stress_.resize(n);
+  // USF forms the stress after its own deformation update, pressure smoothing from the smoothed pressure;
+  // the others take it as the step finds the state, which the measures' pass has just evaluated.
+  stress_with_measures_ = scene.solver.scheme != SchemeKind::usf &&
+                          scene.solver.stabilization != StabilizationKind::pressure_smoothing;
   const bool needs_aux = scene.solver.scheme == SchemeKind::musl ||
                          scene.solver.transfer == TransferKind::blend ||
                          scene.solver.transfer == TransferKind::xpic;
@@ -297,6 +301,7 @@ void Simulation<Dim>::step() {
   bins_.build(particles_.position, grid_);
   if (clock_.step % scene_.solver.sort_interval == 0) {
     particles_.permute(bins_.order());
+    volume_stress_current_ = false;  // in the old order: formed again (cheaper than re-sorting it)
     ++resorts_;
     bins_.reset_order_to_identity();
   }
@@ -329,9 +334,8 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
   switch (solver.scheme) {
     case SchemeKind::usl: {
       scatter_mass_momentum_and_force(kernel);
-      compute_grid_velocity();
+      compute_grid_velocity_and_apply_forces(dt);
       notify(Stage::after_p2g);
-      apply_grid_forces(dt);
       notify(Stage::after_grid_update);
       G2PFields<Dim> fields = transfer_fields(kernel);
       fields.deformation = &grid_.velocity_new;
@@ -359,9 +363,8 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
     }
     case SchemeKind::musl: {
       scatter_mass_momentum_and_force(kernel);
-      compute_grid_velocity();
+      compute_grid_velocity_and_apply_forces(dt);
       notify(Stage::after_p2g);
-      apply_grid_forces(dt);
       notify(Stage::after_grid_update);
       G2PFields<Dim> fields = transfer_fields(kernel);
       detail::run_g2p<Dim, Kernel, G2PParts{true, false, false}>(kernel, rule, solver.deformation, fields, dt,
@@ -404,7 +407,7 @@ void Simulation<Dim>::scatter_mass_momentum_and_force(const Kernel& kernel) {
     compute_volume_stress();
     scatter<P2GFields{false, false, true}>(kernel);
   } else {
-    compute_volume_stress();
+    if (!volume_stress_current_) compute_volume_stress();
     scatter<P2GFields{true, true, true}>(kernel);
   }
 }
@@ -431,55 +434,74 @@ void Simulation<Dim>::smooth_pressure(const Kernel& kernel) {
   g2p_interpolate(kernel, grid_.scalar, grid_, particles_, smoothed_pressure_);
 }
 
-// V_p sigma_p with sigma = -P(J) I + 2 mu dev(sym L) (materials/fluid.h), plus the artificial bulk
-// viscosity mu_b tr(L) I when it is on (materials/bulk_viscosity.h).
+// V_p sigma_p (materials/fluid.h) from the current state, with the nodal-smoothed pressure when that is on.
 template <int Dim>
 void Simulation<Dim>::compute_volume_stress() {
   const int n = static_cast<int>(particles_.size());
   const bool smoothed = !smoothed_pressure_.empty();
   const double mu = material_.viscosity;
-  const bool viscous = mu > 0.0;
   const double alpha_h = scene_.solver.bulk_viscosity * grid_.h, rho0 = material_.density;
+  const bool has_L = !particles_.velocity_gradient.empty();
   std::visit(
       [&](const auto& eos) {
 #pragma omp parallel for schedule(static)
         for (int p = 0; p < n; ++p) {
           const double J = particles_.J[p];
           const double P = smoothed ? smoothed_pressure_[p] : eos.pressure(J);
-          Mat<Dim> sigma = -P * Mat<Dim>::Identity();
-          if (viscous) sigma += viscous_stress(particles_.velocity_gradient[p], mu);
-          if (alpha_h > 0.0) {
-            const double mu_b = bulk_viscosity_coefficient(alpha_h, rho0, J, eos.tangent_bulk_modulus(J));
-            sigma += bulk_viscous_stress(particles_.velocity_gradient[p], mu_b);
-          }
-          volume_stress_[p] = (J * particles_.reference_volume[p]) * sigma;
+          const double mu_b =
+              alpha_h > 0.0 ? bulk_viscosity_coefficient(alpha_h, rho0, J, eos.tangent_bulk_modulus(J)) : 0.0;
+          volume_stress_[p] =
+              fluid_volume_stress<Dim>(P, J, particles_.reference_volume[p],
+                                       has_L ? &particles_.velocity_gradient[p] : nullptr, mu, mu_b);
         }
       },
       eos_);
 }
 
+namespace detail {
 // Grid velocity from momentum, v_i = p_i / m_i (never momentum integrated on its own).
+template <int Dim>
+Vec<Dim> velocity_from_momentum(const Vec<Dim>& momentum, double mass) {
+  return mass > 0.0 ? Vec<Dim>(momentum / mass) : Vec<Dim>::Zero();
+}
+// v_i^{n+1} = v_i + dt f_i / m_i; a node lighter than small_mass_fraction of a full cell gets no
+// acceleration (a_i = f_i / m_i explodes where m_i is tiny).
+template <int Dim>
+Vec<Dim> accelerated_velocity(const Vec<Dim>& velocity, const Vec<Dim>& force, double mass, double min_mass,
+                              double dt) {
+  return mass > 0.0 && mass >= min_mass ? Vec<Dim>(velocity + (dt / mass) * force) : velocity;
+}
+}  // namespace detail
+
 template <int Dim>
 void Simulation<Dim>::compute_grid_velocity() {
   bins_.for_each_active_node(grid_, [&](int i) {
-    const double m = grid_.mass[i];
-    grid_.velocity[i] = m > 0.0 ? Vec<Dim>(grid_.momentum[i] / m) : Vec<Dim>::Zero();
+    grid_.velocity[i] = detail::velocity_from_momentum(grid_.momentum[i], grid_.mass[i]);
   });
   mirror_into_ghosts(grid_, grid_.velocity, bins_.active_range());
 }
 
-// v_i^{n+1} = v_i + dt f_i / m_i; a node lighter than small_mass_fraction of a full cell gets no
-// acceleration (a_i = f_i / m_i explodes where m_i is tiny).
 template <int Dim>
 void Simulation<Dim>::apply_grid_forces(double dt) {
   const double min_mass = min_acceleration_mass_;
   bins_.for_each_active_node(grid_, [&](int i) {
-    const double m = grid_.mass[i];
-    if (m > 0.0 && m >= min_mass)
-      grid_.velocity_new[i] = grid_.velocity[i] + (dt / m) * grid_.force[i];
-    else
-      grid_.velocity_new[i] = grid_.velocity[i];
+    grid_.velocity_new[i] =
+        detail::accelerated_velocity(grid_.velocity[i], grid_.force[i], grid_.mass[i], min_mass, dt);
   });
+  mirror_into_ghosts(grid_, grid_.velocity_new, bins_.active_range());
+}
+
+// Both of the above in one pass over the nodes (one parallel region fewer per step). The same numbers: the
+// mirror only zeroes wall-normal components, which the second mirror zeroes again, and rewrites ghosts.
+template <int Dim>
+void Simulation<Dim>::compute_grid_velocity_and_apply_forces(double dt) {
+  const double min_mass = min_acceleration_mass_;
+  bins_.for_each_active_node(grid_, [&](int i) {
+    const double m = grid_.mass[i];
+    grid_.velocity[i] = detail::velocity_from_momentum(grid_.momentum[i], m);
+    grid_.velocity_new[i] = detail::accelerated_velocity(grid_.velocity[i], grid_.force[i], m, min_mass, dt);
+  });
+  mirror_into_ghosts(grid_, grid_.velocity, bins_.active_range());
   mirror_into_ghosts(grid_, grid_.velocity_new, bins_.active_range());
 }
 
@@ -560,8 +582,11 @@ template <int Dim>
 void Simulation<Dim>::refresh_measures() {
   const MeasureInputs inputs{material_.density, material_.viscosity, scene_.solver.bulk_viscosity * grid_.h,
                              material_.K, scene_.solver.wave_speed == WaveSpeedKind::initial_K};
+  std::vector<Mat<Dim>>* stress = stress_with_measures_ ? &volume_stress_ : nullptr;
   measures_ = std::visit(
-      [&](const auto& eos) { return measure_state(particles_, eos, inputs, gravity_, domain_size_); }, eos_);
+      [&](const auto& eos) { return measure_state(particles_, eos, inputs, gravity_, domain_size_, stress); },
+      eos_);
+  volume_stress_current_ = stress_with_measures_;
 }
 
 template <int Dim>

@@ -1,7 +1,8 @@
 #pragma once
 // Whole-state measures after every step: energies, J range, speeds, the signal speed that sets the next
 // time step, and the first sign of a blow-up. Reduced over fixed chunks of particles combined in chunk
-// order, so the sums are bit-identical for any thread count.
+// order, so the sums are bit-identical for any thread count. The same pass can give each particle's
+// V sigma for the next step's forces: the EOS is then evaluated once per particle and step, not twice.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "materials/bulk_viscosity.h"
+#include "materials/fluid.h"
 #include "materials/newtonian_viscosity.h"
 #include "state/particles.h"
 
@@ -40,9 +42,11 @@ struct MeasureInputs {
   bool initial_K_signal;  // whether the dt rule needs the old sqrt(K / rho) signal speed
 };
 
+// `volume_stress`, when given, receives V_p sigma_p (materials/fluid.h) with P = P(J).
 template <int Dim, class Eos>
 StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, const MeasureInputs& in,
-                            const Vec<Dim>& gravity, const Vec<Dim>& domain_size) {
+                            const Vec<Dim>& gravity, const Vec<Dim>& domain_size,
+                            std::vector<Mat<Dim>>* volume_stress = nullptr) {
   constexpr int chunk = 512;  // small enough for an even split over the threads, fixed for determinism
   const int n = static_cast<int>(particles.size());
   const int chunks = (n + chunk - 1) / chunk;
@@ -54,11 +58,13 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
     const char* reason = "";
   };
   std::vector<Partial> partials(chunks);
-  const bool viscous = !particles.velocity_gradient.empty() && in.viscosity > 0.0;
-  const bool bulk_viscous = !particles.velocity_gradient.empty() && in.bulk_alpha_h > 0.0;
+  const bool has_L = !particles.velocity_gradient.empty();
+  const bool viscous = has_L && in.viscosity > 0.0;
+  const bool bulk_viscous = has_L && in.bulk_alpha_h > 0.0;
+  if (volume_stress) volume_stress->resize(particles.size());
 #pragma omp parallel for schedule(static)
   for (int c = 0; c < chunks; ++c) {
-    Partial& s = partials[c];
+    Partial s;  // a local: the stress stores could alias partials[c] and keep every sum in memory
     for (int p = c * chunk; p < std::min(n, (c + 1) * chunk); ++p) {
       const Vec<Dim>& x = particles.position[p];
       const Vec<Dim>& v = particles.velocity[p];
@@ -77,8 +83,12 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
       s.min_J = std::min(s.min_J, J);
       s.max_J = std::max(s.max_J, J);
       s.max_speed = std::max(s.max_speed, speed);
+      // J <= 0 ends the run, but the state is still measured (and its stress formed) as it is.
+      const auto eos_point = eos.evaluate(J);
+      const double mu_b = bulk_viscous ? bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J,
+                                                                    eos_point.tangent_bulk_modulus)
+                                       : 0.0;
       if (J > 0.0) {
-        const auto eos_point = eos.evaluate(J);
         s.stored += V0 * eos_point.stored_energy;
         // c^2 = K_t / rho with rho = rho0 / J; the old rule takes K in place of K_t.
         const double J_over_rho0 = J / in.rho0;
@@ -87,15 +97,16 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
         if (in.initial_K_signal)
           s.max_initial = std::max(s.max_initial, std::sqrt(in.K * J_over_rho0) + speed);
         if (bulk_viscous)
-          s.dissipation +=
-              J * V0 *
-              bulk_viscous_dissipation_rate(
-                  particles.velocity_gradient[p],
-                  bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J, eos_point.tangent_bulk_modulus));
+          s.dissipation += J * V0 * bulk_viscous_dissipation_rate(particles.velocity_gradient[p], mu_b);
       }
+      if (volume_stress)
+        (*volume_stress)[p] = fluid_volume_stress<Dim>(eos_point.pressure, J, V0,
+                                                       has_L ? &particles.velocity_gradient[p] : nullptr,
+                                                       viscous ? in.viscosity : 0.0, mu_b);
       if (viscous)
         s.dissipation += J * V0 * viscous_dissipation_rate(particles.velocity_gradient[p], in.viscosity);
     }
+    partials[c] = s;
   }
   StateMeasures out;
   out.min_J = std::numeric_limits<double>::infinity();
