@@ -1,16 +1,21 @@
 // Throughput benchmark (not a test): particle-steps per second of the engine alone (no series, frames or
-// probes) on the reference case, per variant, on 1 and 2 threads, as the median of several repeats, and
-// the memory the particles and the grid take.
-//   build/bin/kickscope_bench [--steps N] [--repeats R] [--set a.b=v ...] [--only TEXT]
+// probes) on the reference case, per variant, on 1 and 2 threads, and the memory the particles and the
+// grid take. Each variant runs one simulation in windows of N steps that alternate between 1 and 2
+// threads, so both see the same moments of a noisy machine: the figures are medians over the windows, the
+// speedup the median of the windows' ratios. The default variant's windows alternate with those of the
+// yardstick (bench/plain_loop.h), one copy and two side by side, for ratios that carry over to a quiet
+// machine.
+//   build/bin/kickscope_bench [--steps N] [--repeats R] [--set a.b=v ...] [--only TEXT] [--one-thread]
 #include <fmt/format.h>
 #include <omp.h>
 
-#include <algorithm>
 #include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "bench_options.h"
+#include "plain_loop.h"
 #include "scene/scene.h"
 #include "stepper/simulation.h"
 
@@ -21,22 +26,39 @@ struct Variant {
   std::vector<std::string> overrides;
 };
 
-double particle_steps_per_second(const ks::Scene& scene, int threads, int warmup, int steps) {
-  omp_set_num_threads(threads);
-  ks::Simulation<2> sim(scene);
-  auto running = [&] { return sim.measures().blow_up_reason.empty() && !sim.reached_end_time(); };
-  for (int s = 0; s < warmup && running(); ++s) sim.step();
-  const auto start = std::chrono::steady_clock::now();
-  int taken = 0;
-  for (; taken < steps && running(); ++taken) sim.step();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return static_cast<double>(sim.particles().size()) * taken / seconds;
-}
+constexpr int warmup_steps = 100;
+
+// One variant's simulation, stepped window by window; started afresh should the run end.
+class Windows {
+ public:
+  explicit Windows(const ks::Scene& scene) : scene_(scene) { restart(); }
+
+  // Particle-steps per second over the next `steps` steps on `threads` threads.
+  double next(int threads, int steps) {
+    omp_set_num_threads(threads);
+    if (!running()) restart();
+    const auto start = std::chrono::steady_clock::now();
+    int taken = 0;
+    for (; taken < steps && running(); ++taken) sim_->step();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return static_cast<double>(sim_->particles().size()) * taken / seconds;
+  }
+
+ private:
+  bool running() const { return sim_->measures().blow_up_reason.empty() && !sim_->reached_end_time(); }
+  void restart() {
+    sim_.emplace(scene_);
+    for (int s = 0; s < warmup_steps && running(); ++s) sim_->step();
+  }
+
+  const ks::Scene& scene_;
+  std::optional<ks::Simulation<2>> sim_;
+};
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const ks_bench::Options options = ks_bench::parse_options(argc, argv, 1000);
+  const ks_bench::Options options = ks_bench::parse_options(argc, argv, 300, 11);
   const int steps = options.steps, repeats = options.repeats;
   const std::vector<std::string>& extra = options.overrides;
   const std::vector<Variant> variants = {
@@ -54,28 +76,63 @@ int main(int argc, char** argv) {
       {"bspline2 apic usl pressure_smoothing", {"solver.stabilization=pressure_smoothing"}},
   };
   fmt::print(
-      "kickscope throughput, reference case (cases/dam_break.json), {} steps after 100 warm-up, median of "
-      "{}\n",
-      steps, repeats);
+      "kickscope throughput, reference case (cases/dam_break.json), windows of {} steps after {} warm-up, "
+      "{} per thread count, medians\n",
+      steps, warmup_steps, repeats);
   fmt::print("{:<40} {:>14} {:>14} {:>8} {:>10}\n", "variant", "1 thread M/s", "2 threads M/s", "speedup",
              "B/particle");
+  const ks::Scene reference =
+      ks::load_scene(std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json", extra);
+  std::vector<ks_bench::PlainLoop> yardstick(2, ks_bench::PlainLoop(reference));
+  std::vector<double> yard_one, yard_two, to_yard_one, to_yard_two;
   for (const Variant& variant : variants) {
     if (variant.name.find(options.only) == std::string::npos) continue;
+    const bool is_default = &variant == &variants.front();
     std::vector<std::string> overrides = variant.overrides;
     overrides.insert(overrides.end(), extra.begin(), extra.end());
     const ks::Scene scene =
         ks::load_scene(std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json", overrides);
-    std::vector<double> one, two;
+    Windows windows(scene);
+    if (is_default) ks_bench::plain_loop_window(yardstick, 2, warmup_steps);
+    std::vector<double> one, two, speedup;
     for (int r = 0; r < repeats; ++r) {
-      one.push_back(particle_steps_per_second(scene, 1, 100, steps));
-      two.push_back(particle_steps_per_second(scene, 2, 100, steps));
+      // Alternating which thread count goes first, so that neither always follows the other.
+      double first = 0.0, second = 0.0;
+      if (options.one_thread) {
+        first = windows.next(1, steps);
+      } else if (r % 2 == 0) {
+        first = windows.next(1, steps), second = windows.next(2, steps);
+      } else {
+        second = windows.next(2, steps), first = windows.next(1, steps);
+      }
+      one.push_back(first);
+      if (!options.one_thread) two.push_back(second), speedup.push_back(second / first);
+      if (!is_default) continue;
+      yard_one.push_back(ks_bench::plain_loop_window(yardstick, 1, steps));
+      to_yard_one.push_back(first / yard_one.back());
+      if (options.one_thread) continue;
+      yard_two.push_back(ks_bench::plain_loop_window(yardstick, 2, steps));
+      to_yard_two.push_back(second / yard_two.back());
     }
     const ks::Simulation<2> sim(scene);
-    const ks::MemoryUse memory = sim.memory_use();
-    fmt::print("{:<40} {:>14.2f} {:>14.2f} {:>8.2f} {:>10.0f}\n", variant.name, ks_bench::median(one) / 1e6,
-               ks_bench::median(two) / 1e6, ks_bench::median(two) / ks_bench::median(one),
-               static_cast<double>(memory.particle_bytes) / sim.particles().size());
+    const double bytes_per_particle =
+        static_cast<double>(sim.memory_use().particle_bytes) / sim.particles().size();
+    if (options.one_thread)
+      fmt::print("{:<40} {:>14.2f} {:>14} {:>8} {:>10.0f}\n", variant.name, ks_bench::median(one) / 1e6, "-",
+                 "-", bytes_per_particle);
+    else
+      fmt::print("{:<40} {:>14.2f} {:>14.2f} {:>8.2f} {:>10.0f}\n", variant.name, ks_bench::median(one) / 1e6,
+                 ks_bench::median(two) / 1e6, ks_bench::median(speedup), bytes_per_particle);
   }
-  const ks::Simulation<2> sim(ks::load_scene(std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json"));
+  const ks::Simulation<2> sim(reference);
   fmt::print("grid: {} nodes, {:.2f} MB\n", sim.grid().node_count(), sim.memory_use().grid_bytes / 1e6);
+  if (yard_one.empty()) return 0;
+  fmt::print(
+      "yardstick (bench/plain_loop.h, a plain scalar loop of bspline2 apic J), in the default's windows: "
+      "{:.2f} M/s",
+      ks_bench::median(yard_one) / 1e6);
+  if (!yard_two.empty()) fmt::print(", two copies side by side {:.2f} M/s", ks_bench::median(yard_two) / 1e6);
+  fmt::print("\ndefault / yardstick, window by window: 1 thread {:.2f}", ks_bench::median(to_yard_one));
+  if (!to_yard_two.empty()) fmt::print(", 2 threads / two copies {:.2f}", ks_bench::median(to_yard_two));
+  fmt::print("\n");
 }
