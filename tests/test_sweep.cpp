@@ -1,6 +1,7 @@
 // kickscope sweep (reports/sweep/): matrix validation with the scenes' error rules, a small sweep on two
 // jobs whose runs are the runs `kickscope run` makes, resuming (finished runs reused, crashed or changed
-// ones run again), an interrupted sweep finished by its rerun, and the same sweep under MPI.
+// ones run again), an interrupted sweep finished by its rerun, the same sweep under MPI, and the index's
+// count of runs that completed with a kick.
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "core/errors.h"
+#include "reports/sweep/sweep_index.h"
 #include "reports/sweep/sweep_matrix.h"
 #include "run/run_case.h"
 #include "support.h"
@@ -222,6 +224,31 @@ TEST_CASE("a sweep on two jobs runs every combination as kickscope run would, an
   CHECK(rerun["counts"]["completed"] == 4);
   CHECK(read_json(crashed)["state_hash"] ==
         read_json(out / "runs" / rerun["runs"][1]["name"].get<std::string>() / "summary.json")["state_hash"]);
+}
+
+TEST_CASE("the index and the closing line count the completed runs that had a kick on the way", "[sweep]") {
+  TemporaryFolder folder("kickscope-sweep-kick-count");
+  const ks::SweepMatrix matrix = ks::load_sweep_matrix(write_matrix(folder.path, small_matrix(0.01)));
+  REQUIRE(matrix.runs.size() == 3);
+  const fs::path out = folder.path / "out";
+  // Finished summaries as `kickscope run` leaves them, the first run's with a first kick.
+  for (std::size_t r = 0; r < matrix.runs.size(); ++r) {
+    const ks::SweepRun& run = matrix.runs[r];
+    const json summary = {{"scene", ks::load_scene(matrix.case_file, run.overrides).resolved},
+                          {"status", "completed"},
+                          {"first_kick", r == 0 ? json{{"step", 12}, {"time", 0.006}} : json()}};
+    fs::create_directories(out / "runs" / run.name);
+    std::ofstream(out / "runs" / run.name / "summary.json") << summary.dump();
+  }
+  ks::SweepIndex index(matrix, out, {{"mode", "local"}});
+  CHECK(index.to_run().empty());
+  index.write(true);
+  const json written = read_json(out / "sweep.json");
+  CHECK(written["counts"]["completed"] == 3);
+  CHECK(written["counts"]["completed_with_kick"] == 1);
+  CHECK(written["runs"][0]["first_kick_step"] == 12);
+  CHECK(written["runs"][1]["first_kick_step"].is_null());
+  CHECK_THAT(index.closing_line(), Catch::Contains("3 completed (1 of them with a kick), 0 kicked"));
 }
 
 TEST_CASE("a sweep killed while runs are going is finished by its rerun, which runs only the rest",

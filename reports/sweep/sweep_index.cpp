@@ -13,15 +13,21 @@ namespace {
 
 using nlohmann::json;
 
-// A summary.json's status when it is a finished run's: `kickscope run` writes it (whole, by a rename)
-// only at the end.
-std::string finished_status(const std::filesystem::path& summary_file, const std::string& key) {
+// How a finished run ended, from its summary.json (`kickscope run` writes it whole, by a rename, only at
+// the end): its status, empty when the summary is not a finished run's, and the step of its first kick.
+struct FinishedRun {
+  std::string status;
+  json first_kick_step;  // null when the run had no kick
+};
+
+FinishedRun finished_run(const std::filesystem::path& summary_file, const std::string& key) {
   std::ifstream in(summary_file);
-  if (!in) return "";
+  if (!in) return {};
   const json summary = json::parse(in, nullptr, /*allow_exceptions=*/false);
-  if (summary.is_discarded() || !summary.contains("scene") || !summary.contains("status")) return "";
-  if (scene_key(summary["scene"]) != key) return "";
-  return summary["status"].get<std::string>();
+  if (summary.is_discarded() || !summary.contains("scene") || !summary.contains("status")) return {};
+  if (scene_key(summary["scene"]) != key) return {};
+  const json kick = summary.value("first_kick", json());
+  return {summary["status"].get<std::string>(), kick.is_object() ? kick.value("step", json()) : json()};
 }
 
 std::string duration_text(double seconds) {
@@ -48,11 +54,13 @@ SweepIndex::SweepIndex(const SweepMatrix& matrix, const std::filesystem::path& o
   for (std::size_t r = 0; r < matrix.runs.size(); ++r) {
     const SweepRun& run = matrix.runs[r];
     const std::string summary = "runs/" + run.name + "/summary.json";
-    const std::string status = finished_status(out_dir_ / summary, run.key);
+    const FinishedRun finished = finished_run(out_dir_ / summary, run.key);
+    const std::string& status = finished.status;
     json entry = {{"name", run.name},
                   {"variant", run.variant},
                   {"key", run.key},
                   {"status", status.empty() ? "pending" : status},
+                  {"first_kick_step", finished.first_kick_step},
                   {"summary", status.empty() ? json() : json(summary)},
                   {"log", "runs/" + run.name + "/console.log"},
                   {"reused", !status.empty()},
@@ -83,9 +91,11 @@ void SweepIndex::started(std::size_t run) {
 void SweepIndex::finished(std::size_t run, const RunProcessOutcome& outcome) {
   json& entry = runs_[run];
   const std::string summary = "runs/" + matrix_.runs[run].name + "/summary.json";
-  const std::string status =
-      outcome.exit_code == 0 ? finished_status(out_dir_ / summary, matrix_.runs[run].key) : "";
+  const FinishedRun finished =
+      outcome.exit_code == 0 ? finished_run(out_dir_ / summary, matrix_.runs[run].key) : FinishedRun{};
+  const std::string& status = finished.status;
   entry["status"] = status.empty() ? "failed" : status;
+  entry["first_kick_step"] = finished.first_kick_step;
   entry["summary"] = status.empty() ? json() : json(summary);
   entry["exit_code"] = outcome.signal == 0 ? json(outcome.exit_code) : json();
   entry["signal"] = outcome.signal == 0 ? json() : json(outcome.signal);
@@ -100,6 +110,12 @@ std::size_t SweepIndex::count(const std::string& status) const {
   return n;
 }
 
+std::size_t SweepIndex::completed_with_kick() const {
+  std::size_t n = 0;
+  for (const json& entry : runs_) n += entry["status"] == "completed" && !entry["first_kick_step"].is_null();
+  return n;
+}
+
 void SweepIndex::write(bool now) {
   const auto clock = std::chrono::steady_clock::now();
   if (!now && clock - last_write_ < std::chrono::seconds(1)) return;
@@ -107,6 +123,7 @@ void SweepIndex::write(bool now) {
   json counts = {{"runs", runs_.size()}, {"excluded", matrix_.excluded}, {"reused", reused_}};
   for (const char* status : {"completed", "kicked", "blew-up", "failed", "running", "pending"})
     counts[status] = count(status);
+  counts["completed_with_kick"] = completed_with_kick();
   const json index = {
       {"format", "kickscope-sweep"},
       {"format_version", 1},
@@ -145,10 +162,11 @@ std::size_t SweepIndex::summaries() const {
 std::string SweepIndex::closing_line() const {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   return fmt::format(
-      "kickscope sweep  {} runs ({} excluded): {} completed, {} kicked, {} blew up, {} failed; {} reused; "
-      "{:.1f} s; index in {}\n",
-      runs_.size(), matrix_.excluded, count("completed"), count("kicked"), count("blew-up"), count("failed"),
-      reused_, wall, (out_dir_ / "sweep.json").string());
+      "kickscope sweep  {} runs ({} excluded): {} completed ({} of them with a kick), {} kicked, {} blew up, "
+      "{} "
+      "failed; {} reused; {:.1f} s; index in {}\n",
+      runs_.size(), matrix_.excluded, count("completed"), completed_with_kick(), count("kicked"),
+      count("blew-up"), count("failed"), reused_, wall, (out_dir_ / "sweep.json").string());
 }
 
 }  // namespace ks

@@ -38,6 +38,8 @@ class SweepIndex {
 
  private:
   std::size_t count(const std::string& status) const;
+  // Runs that went to their end with a kick on the way ("completed" is the status of both kinds).
+  std::size_t completed_with_kick() const;
 
   const SweepMatrix& matrix_;
   std::filesystem::path out_dir_;
