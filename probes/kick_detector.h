@@ -17,12 +17,15 @@
 //      with `hallmark` true when it was both quiet and once highly deformed.
 //   4. an impact is not a kick: when no energy appeared from nowhere and a particle that has been moving
 //      fast for the whole quiet window (its sustained speed u) is closing on the region from within a
-//      stencil's reach at speed u, with u^2 / h at least the region's acceleration (a body arriving at u
-//      and stopped within a cell decelerates at about u^2 / h, so the grid resolves that impact as such a
-//      kick), the region is reported as an "impact" warning naming the arriving particle, not as a kick.
-//      The dam break's splash leaves single particles on the walls that fall back from a metre at 4-5
-//      m/s onto the water (reports/kinematic-anomaly.md, mechanism E). probes.kick.explain_impacts = false
-//      reports them as kicks.
+//      stencil's reach at speed u, with u max(u, c) / h at least the region's acceleration, and the region
+//      no faster than its recent speed plus u, the region is reported as an "impact" warning naming the
+//      arriving particle, not as a kick. A body arriving at u and stopped within a cell decelerates at
+//      about u^2 / h where the fluid gives way (the dam break's splash falling back down the walls at 4-5
+//      m/s, reports/kinematic-anomaly.md, mechanism E), and at about u c / h where its stiffness does not:
+//      the pressure rho c u of the water hammer (Joukowsky) stops it in the time h / c a sound wave takes
+//      to cross the cell, c = sqrt(K_t / rho) the region's sound speed (the surge's tip meeting the
+//      corner at 15 MPa). Neither gives the hit region more speed than u. probes.kick.explain_impacts =
+//      false reports them as kicks.
 #include <fmt/ranges.h>
 
 #include <algorithm>
@@ -31,6 +34,7 @@
 #include <tuple>
 #include <vector>
 
+#include "materials/fluid.h"
 #include "probes/energy_probe.h"
 #include "probes/particle_scan.h"
 #include "probes/probe.h"
@@ -115,6 +119,20 @@ class KickDetector {
     double distance = 0.0;                // m
     std::uint32_t arriving = 0, hit = 0;  // array indices
   };
+
+  // The fastest sound speed among the region's particles, sqrt(K_t(J) J / rho0).
+  static double region_sound_speed(const Simulation<Dim>& sim, const std::vector<Candidate>& region) {
+    const MaterialSpec& material = sim.material();
+    const AnyEos eos = make_eos(material);
+    double fastest = 0.0;
+    for (const Candidate& c : region) {
+      const double J = sim.particles().J[c.particle];
+      if (!(J > 0.0)) continue;
+      const double K_t = std::visit([&](const auto& e) { return e.tangent_bulk_modulus(J); }, eos);
+      fastest = std::max(fastest, std::sqrt(K_t * J / material.density));
+    }
+    return fastest;
+  }
 
   // The fastest particle outside the region closing on one of its particles from within a stencil's
   // reach, at the lesser of its closing speed and its sustained speed over the quiet window (so that a
@@ -265,11 +283,17 @@ class KickDetector {
     if (triggers.empty()) return;  // the candidates' signals did not survive as a region
     reported_.push_back({step, lo, hi});
     // Energy from nowhere, or a speed no fall in the box gives, is never an impact.
-    const double arrest_speed = std::sqrt(max_acceleration * grid.h);  // u with u^2 / h = the acceleration
+    const double sound_speed = region_sound_speed(sim, region);
+    const double a_h = max_acceleration * grid.h;
+    // The least closing speed u whose arrest, u max(u, c) / h, reaches the region's acceleration.
+    const double arrest_speed = std::min(std::sqrt(a_h), a_h / sound_speed);
     const bool may_be_impact =
         spec_.explain_impacts && !energy_rise && max_speed <= spec_.speed_factor * v_ff;
     const Arrival arrival = may_be_impact ? fastest_arrival(sim, region, arrest_speed) : Arrival{};
-    const bool impact = may_be_impact && arrival.closing_speed >= arrest_speed;
+    const bool impact = may_be_impact && arrival.closing_speed >= arrest_speed &&
+                        max_speed <= max_quiet + arrival.closing_speed;
+    const double arrest_g =
+        arrival.closing_speed * std::max(arrival.closing_speed, sound_speed) / grid.h / scales_.g;
     nlohmann::json concurrent = nlohmann::json::array();
     for (std::size_t k = first_event; k < log.size(); ++k) {
       const Event& other = log.events()[k];
@@ -316,19 +340,19 @@ class KickDetector {
     if (scan_.tracks_condition()) e.details["history"]["peak_cond_F"] = peak_condition;
     if (impact) {
       e.details["hallmark"] = false;
-      e.details["impact"] = {
-          {"arriving_particle_id", particles.id[arrival.arriving]},
-          {"hit_particle_id", particles.id[arrival.hit]},
-          {"closing_speed", arrival.closing_speed},
-          {"distance", arrival.distance},
-          {"arrest_acceleration_g", arrival.closing_speed * arrival.closing_speed / grid.h / scales_.g}};
+      e.details["impact"] = {{"arriving_particle_id", particles.id[arrival.arriving]},
+                             {"hit_particle_id", particles.id[arrival.hit]},
+                             {"closing_speed", arrival.closing_speed},
+                             {"distance", arrival.distance},
+                             {"sound_speed", sound_speed},
+                             {"arrest_acceleration_g", arrest_g}};
     }
     const std::string what =
         impact ? fmt::format(
                      "impact, not a kick: particle {} arrives at {:.3g} m/s from {:.3g} m ({:.3g} g when "
-                     "stopped within a cell); ",
-                     particles.id[arrival.arriving], arrival.closing_speed, arrival.distance,
-                     arrival.closing_speed * arrival.closing_speed / grid.h / scales_.g)
+                     "stopped within a cell, sound speed {:.3g} m/s); ",
+                     particles.id[arrival.arriving], arrival.closing_speed, arrival.distance, arrest_g,
+                     sound_speed)
                : std::string(quiet && deformed ? "kick with the hallmark " : "kick ");
     e.message = fmt::format(
         "{}({} {:.3g} > {:.3g}): {} particle(s) around ({}) at up to {:.3g} g and {:.3g} m/s; {} before (RMS "

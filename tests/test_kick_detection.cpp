@@ -290,3 +290,20 @@ TEST_CASE("a droplet landing on water at rest is an impact, named with its arriv
   CHECK(raw.front().level == "kick");
   CHECK(raw.front().step == explained.front().step);
 }
+
+TEST_CASE(
+    "at 15 MPa a step four times the stable one is still a kick: the stiff-water arrest does not explain it",
+    "[kick][labelled]") {
+  // The stable step at 15 MPa (power law, c = 324 m/s) is about 6.1e-6 s; four times it is unstable. Its
+  // first event comes before the energy rises (an acceleration over 1000 g, no energy from nowhere yet),
+  // so the impact rule is asked, with u c / h in it: nothing arrives fast enough (u >= a h / c) to
+  // explain it, and it stays a kick, the first of the run, before J crosses zero and the run blows up.
+  const LabelledRun run = run_labelled(
+      "dam_break", {"materials.water.K=15e6", "solver.dt=2.45e-5", "end_time=0.03"}, "stiff-dt4");
+  CHECK(run.summary["status"] == "blew-up");
+  REQUIRE_FALSE(run.kicks.empty());
+  const json& first = run.kicks.front();
+  CHECK(first["details"]["primary_trigger"] == "acceleration_g");
+  CHECK(first["step"].get<long>() < run.summary["steps"].get<long>());
+  for (const json& e : run.events) CHECK(e["signal"] != "impact");
+}
