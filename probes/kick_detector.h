@@ -34,7 +34,6 @@
 #include <tuple>
 #include <vector>
 
-#include "materials/fluid.h"
 #include "probes/energy_probe.h"
 #include "probes/particle_scan.h"
 #include "probes/probe.h"
@@ -122,14 +121,13 @@ class KickDetector {
 
   // The fastest sound speed among the region's particles, sqrt(K_t(J) J / rho0).
   static double region_sound_speed(const Simulation<Dim>& sim, const std::vector<Candidate>& region) {
-    const MaterialSpec& material = sim.material();
-    const AnyEos eos = make_eos(material);
+    const double rho0 = sim.material().density;
     double fastest = 0.0;
     for (const Candidate& c : region) {
       const double J = sim.particles().J[c.particle];
       if (!(J > 0.0)) continue;
-      const double K_t = std::visit([&](const auto& e) { return e.tangent_bulk_modulus(J); }, eos);
-      fastest = std::max(fastest, std::sqrt(K_t * J / material.density));
+      const double K_t = std::visit([&](const auto& e) { return e.tangent_bulk_modulus(J); }, sim.eos());
+      fastest = std::max(fastest, std::sqrt(K_t * J / rho0));
     }
     return fastest;
   }

@@ -162,9 +162,8 @@ std::size_t SweepIndex::summaries() const {
 std::string SweepIndex::closing_line() const {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   return fmt::format(
-      "kickscope sweep  {} runs ({} excluded): {} completed ({} of them with a kick), {} kicked, {} blew up, "
-      "{} "
-      "failed; {} reused; {:.1f} s; index in {}\n",
+      "kickscope sweep  {} runs ({} excluded): {} completed ({} of them with a kick), {} kicked, "
+      "{} blew up, {} failed; {} reused; {:.1f} s; index in {}\n",
       runs_.size(), matrix_.excluded, count("completed"), completed_with_kick(), count("kicked"),
       count("blew-up"), count("failed"), reused_, wall, (out_dir_ / "sweep.json").string());
 }

@@ -105,6 +105,7 @@ class Simulation {
   // keep are dropped. Returns what it changed, one line each.
   std::vector<std::string> conform(Particles<Dim>& particles) const;
   const MaterialSpec& material() const { return material_; }
+  const AnyEos& eos() const { return eos_; }  // the material's, chosen once per run
   MemoryUse memory_use() const;
 
  private:
