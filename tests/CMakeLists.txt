@@ -7,6 +7,7 @@ add_executable(kickscope_tests
   test_materials.cpp
   test_transfers.cpp
   test_packing.cpp
+  test_cell_averaged_j.cpp
   test_time_step.cpp
   test_still_water.cpp
   test_column_oscillation.cpp

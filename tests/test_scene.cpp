@@ -166,6 +166,16 @@ TEST_CASE("a packing correction outside [0, 1] is refused", "[scene][bad input]"
   CHECK(refusal(with(minimal_scene(), "/solver/packing_correction", 2.0)).expected() == "a number in [0, 1]");
 }
 
+TEST_CASE("a cell-to-cell J diffusion is refused outside [0, 0.25] and without cell_J",
+          "[scene][bad input]") {
+  const json cell_J = with(minimal_scene(), "/solver/stabilization", "cell_J");
+  CHECK(refusal(with(cell_J, "/solver/cell_J_diffusion", 0.5)).path() == "solver.cell_J_diffusion");
+  CHECK(refusal(with(cell_J, "/solver/cell_J_diffusion", 0.1)).path() == "(accepted)");
+  const ks::SceneError alone = refusal(with(minimal_scene(), "/solver/cell_J_diffusion", 0.1));
+  CHECK(alone.path() == "solver.cell_J_diffusion");
+  CHECK_THAT(alone.expected(), Catch::Contains("cell_J"));
+}
+
 TEST_CASE("an artificial bulk viscosity outside [0, 2] is refused", "[scene][bad input]") {
   CHECK(refusal(with(minimal_scene(), "/solver/bulk_viscosity", -0.1)).path() == "solver.bulk_viscosity");
   CHECK(refusal(with(minimal_scene(), "/solver/bulk_viscosity", 3.0)).expected() == "a number in [0, 2]");

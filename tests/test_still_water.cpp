@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,42 @@ PressureMismatch worst_pressure_mismatch(const ks::Simulation<Dim>& sim, double 
   return worst;
 }
 
+// The same over cell means (of the pressures and of the column weights of the particles in each cell):
+// the measure for cell-averaged J, whose pressure is one value per cell. Its particles a quarter cell above
+// and below the cell's centre see the centre's pressure, off their own column weight by rho0 g h / 4
+// (11 % at two cells' depth); the cell's mean column weight is the centre's.
+template <int Dim>
+PressureMismatch worst_cell_mean_mismatch(const ks::Simulation<Dim>& sim, double surface_height,
+                                          double min_depth) {
+  const ks::Particles<Dim>& particles = sim.particles();
+  const ks::Scene& scene = sim.scene();
+  const double h = scene.cell_size, g = std::abs(scene.gravity.back());
+  const std::vector<double> pressure = sim.particle_pressures();
+  const double layer = h / scene.bodies.front().particles_per_cell;
+  const std::vector<double> column_weight = ks::column_weight_pressure(particles, h, layer, g);
+  struct Sums {
+    double pressure = 0.0, column_weight = 0.0, height = 0.0;
+    int count = 0;
+  };
+  std::map<std::vector<int>, Sums> cells;
+  for (std::size_t p = 0; p < particles.size(); ++p) {
+    std::vector<int> cell(Dim);
+    for (int d = 0; d < Dim; ++d) cell[d] = static_cast<int>(std::floor(particles.position[p][d] / h));
+    Sums& sums = cells[cell];
+    sums.pressure += pressure[p], sums.column_weight += column_weight[p];
+    sums.height += particles.position[p][Dim - 1], ++sums.count;
+  }
+  PressureMismatch worst;
+  for (const auto& [cell, sums] : cells) {
+    const double depth = surface_height - sums.height / sums.count;
+    if (depth <= min_depth) continue;
+    const double error = std::abs(sums.pressure - sums.column_weight) / sums.column_weight;
+    if (error > worst.relative_error)
+      worst = {error, depth, sums.pressure / sums.count, sums.column_weight / sums.count};
+  }
+  return worst;
+}
+
 }  // namespace
 
 TEST_CASE("still water in 2D stays at rest for 0.5 s with pressures on the column weight", "[verification]") {
@@ -91,6 +128,28 @@ TEST_CASE("still water in 2D stays at rest for 0.5 s with pressures on the colum
   const PressureMismatch worst = worst_pressure_mismatch(sim, surface_height, 2.0 * scene.cell_size);
   INFO("worst particle: depth " << worst.depth << " m, P = " << worst.pressure
                                 << " Pa, column-weight P_hyd = " << worst.column_weight << " Pa");
+  CHECK(worst.relative_error <= 0.02);
+}
+
+// The investigation's fix (reports/kinematic-anomaly.md): cell-averaged J with the gap-filling packing
+// correction and the cell-to-cell J diffusion at its largest delta. None of them may move water at rest or
+// pull its pressures off the column weight, cell by cell: the diffusion leaves the hydrostatic J profile
+// (linear across cells) alone and skips the free surface and the walls.
+TEST_CASE("still water stays at rest with cell_J, the gap-filling correction and the J diffusion",
+          "[verification]") {
+  SingleThread single_thread;
+  const ks::Scene scene = ks::load_scene(case_path("still_water"),
+                                         {"solver.stabilization=cell_J", "solver.packing_correction=0.5",
+                                          "solver.packing_fill_gaps=true", "solver.cell_J_diffusion=0.25"});
+  ks::Simulation<2> sim(scene);
+  const double speed_bound = equilibrium_adjustment_speed(scene, sim.material());
+  const double max_speed = run_to_end(sim);
+  INFO("max speed over the run " << max_speed << " m/s, bound g h / c = " << speed_bound << " m/s");
+  CHECK(max_speed < speed_bound);
+  const PressureMismatch worst =
+      worst_cell_mean_mismatch(sim, scene.bodies.front().max.back(), 2.0 * scene.cell_size);
+  INFO("worst cell: depth " << worst.depth << " m, P = " << worst.pressure
+                            << " Pa, column-weight P_hyd = " << worst.column_weight << " Pa");
   CHECK(worst.relative_error <= 0.02);
 }
 

@@ -363,6 +363,11 @@ SolverSpec read_solver(ObjectReader in) {
               Number{.low = 0, .high = 1, .high_open = true});
   in.optional("packing_correction", solver.packing_correction, Number{.low = 0, .high = 1});
   in.optional("packing_fill_gaps", solver.packing_fill_gaps, Flag{});
+  in.optional("cell_J_diffusion", solver.cell_J_diffusion, Number{.low = 0, .high = 0.25});
+  require(solver.cell_J_diffusion == 0.0 || solver.stabilization == StabilizationKind::cell_J,
+          in.path_of("cell_J_diffusion"),
+          "0 unless solver.stabilization is \"cell_J\" (it smooths the cell values)",
+          solver.cell_J_diffusion);
   in.optional("bulk_viscosity", solver.bulk_viscosity, Number{.low = 0, .high = 2});
   in.optional("cfl", solver.cfl, Number{.low = 0, .low_open = true, .high = 1});
   in.optional("wave_speed", solver.wave_speed, OneOf<WaveSpeedKind>{});

@@ -52,6 +52,7 @@ struct SolverSpec {
   double small_mass_fraction = 0.0;  // nodes lighter than this fraction of rho0 h^d get no acceleration
   double packing_correction = 0.0;   // beta of stepper/packing_correction.h; 0 = off
   bool packing_fill_gaps = false;    // the correction also closes under-filled gaps inside the fluid
+  double cell_J_diffusion = 0.0;     // delta of stepper/cell_averaged_j.h (cell_J only); 0 = off
   double bulk_viscosity =
       0.0;  // alpha: artificial bulk viscosity alpha rho c_t h (materials/bulk_viscosity.h)
   double cfl = 0.2;

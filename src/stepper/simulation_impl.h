@@ -312,7 +312,12 @@ void Simulation<Dim>::step() {
         if (packing_correction_) packing_correction_->shift(kernel, effective_cfl_, bins_, grid_, particles_);
       },
       kernel_);
-  if (cell_averaged_J_) cell_averaged_J_->apply(grid_, particles_);
+  // delta-SPH's diffusion number D dt / h^2 with D = delta h c: delta times the step's CFL number, held
+  // under the explicit limit 1 / (2 d).
+  if (cell_averaged_J_)
+    cell_averaged_J_->apply(
+        grid_, particles_,
+        std::min(scene_.solver.cell_J_diffusion * std::min(effective_cfl_, 1.0), 0.5 / Dim));
   notify(Stage::after_g2p);
   clear_touched_nodes();
   clock_.time += dt;
