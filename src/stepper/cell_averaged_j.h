@@ -35,6 +35,11 @@ class CellAveragedJ {
   }
 
   std::size_t particle_bytes() const { return cell_of_.capacity() * sizeof(int); }
+  // Per cell: the sums and J; per occupied cell: its index and the diffused J.
+  std::size_t grid_bytes() const {
+    return sums_.capacity() * sizeof(sums_[0]) +
+           (cell_J_.capacity() + diffused_.capacity()) * sizeof(double) + occupied_.capacity() * sizeof(int);
+  }
 
   // theta: the step's diffusion number (0: plain cell averaging).
   void apply(const Grid<Dim>& grid, Particles<Dim>& particles, double theta = 0.0) {

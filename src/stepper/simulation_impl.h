@@ -636,6 +636,7 @@ MemoryUse Simulation<Dim>::memory_use() const {
   use.grid_bytes = bytes_of(grid_.mass) + bytes_of(grid_.momentum) + bytes_of(grid_.force) +
                    bytes_of(grid_.velocity) + bytes_of(grid_.velocity_new) + bytes_of(grid_.velocity_aux) +
                    bytes_of(grid_.scalar) + bytes_of(xpic_previous_) + bytes_of(xpic_next_) +
+                   (cell_averaged_J_ ? cell_averaged_J_->grid_bytes() : 0) +
                    (packing_correction_ ? packing_correction_->grid_bytes() : 0);
   return use;
 }
