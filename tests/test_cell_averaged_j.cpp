@@ -69,7 +69,8 @@ TEST_CASE("the cell-to-cell J diffusion damps a checkerboard by 1 - 8 theta a st
   averaging.apply(grid, particles, theta);
   for (std::size_t p = 0; p < particles.size(); ++p) {
     const int cx = cell_x(particles, p), cy = cell_y(particles, p);
-    const bool interior_x = cx > 0 && cx<7, interior_y = cy> 0 && cy < 7;
+    const bool interior_x = 0 < cx && cx < 7;
+    const bool interior_y = 0 < cy && cy < 7;
     // -4 amplitude sign per direction differenced; none across the block's edges (a free surface).
     const double factor = 1.0 - 4.0 * theta * (interior_x + interior_y);
     CHECK(particles.J[p] - 1.0 == Approx(amplitude * sign(cx, cy) * factor).epsilon(1e-9));

@@ -51,16 +51,21 @@ struct PressureMismatch {
   double depth = 0.0, pressure = 0.0, column_weight = 0.0;  // of the worst particle: m, Pa, Pa
 };
 
+// Each particle's column-weight pressure P_hyd: columns a cell wide as PROBLEM.md defines them; particles
+// of one layer count half of each other.
+template <int Dim>
+std::vector<double> column_weights(const ks::Simulation<Dim>& sim) {
+  const ks::Scene& scene = sim.scene();
+  const double layer = scene.cell_size / scene.bodies.front().particles_per_cell;
+  return ks::column_weight_pressure(sim.particles(), scene.cell_size, layer, std::abs(scene.gravity.back()));
+}
+
 template <int Dim>
 PressureMismatch worst_pressure_mismatch(const ks::Simulation<Dim>& sim, double surface_height,
                                          double min_depth) {
   const ks::Particles<Dim>& particles = sim.particles();
-  const ks::Scene& scene = sim.scene();
-  const double g = std::abs(scene.gravity.back());
   const std::vector<double> pressure = sim.particle_pressures();
-  // Columns a cell wide as PROBLEM.md defines them; particles of one layer count half of each other.
-  const double layer = scene.cell_size / scene.bodies.front().particles_per_cell;
-  const std::vector<double> column_weight = ks::column_weight_pressure(particles, scene.cell_size, layer, g);
+  const std::vector<double> column_weight = column_weights(sim);
   PressureMismatch worst;
   for (std::size_t p = 0; p < particles.size(); ++p) {
     const double depth = surface_height - particles.position[p][Dim - 1];
@@ -79,11 +84,9 @@ template <int Dim>
 PressureMismatch worst_cell_mean_mismatch(const ks::Simulation<Dim>& sim, double surface_height,
                                           double min_depth) {
   const ks::Particles<Dim>& particles = sim.particles();
-  const ks::Scene& scene = sim.scene();
-  const double h = scene.cell_size, g = std::abs(scene.gravity.back());
+  const double h = sim.scene().cell_size;
   const std::vector<double> pressure = sim.particle_pressures();
-  const double layer = h / scene.bodies.front().particles_per_cell;
-  const std::vector<double> column_weight = ks::column_weight_pressure(particles, h, layer, g);
+  const std::vector<double> column_weight = column_weights(sim);
   struct Sums {
     double pressure = 0.0, column_weight = 0.0, height = 0.0;
     int count = 0;
