@@ -1,10 +1,13 @@
 // Cell-averaged J (stepper/cell_averaged_j.h): each particle takes its cell's volume-weighted mean J; the
-// optional cell-to-cell diffusion damps a checkerboard of cell values at the rate of the explicit second
-// difference and leaves a field linear across cells (the hydrostatic column) untouched.
+// optional cell-to-cell diffusion damps a checkerboard of cell values at the rate of its face fluxes, keeps
+// the volume sum V0 J, makes no new extremes, and leaves a column at rest untouched.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <functional>
+#include <vector>
 
+#include "materials/power_law_eos.h"
 #include "stepper/cell_averaged_j.h"
 
 namespace {
@@ -46,19 +49,100 @@ TEST_CASE("cell-averaged J gives every particle its cell's volume-weighted mean 
               .epsilon(1e-14));
 }
 
-TEST_CASE("the cell-to-cell J diffusion leaves a field linear across cells as it is", "[cell_J]") {
+TEST_CASE("the cell-to-cell J diffusion leaves a column at rest as it is", "[cell_J]") {
   const ks::Grid<2> grid(h, ks::IVec<2>(10, 10));
   ks::CellAveragedJ<2> averaging(grid);
-  // As in a column at rest: J rising linearly with depth, here along both axes, over 6 x 5 cells against
-  // the walls x = 0 and y = 0 (where no direction has two neighbours to difference across).
-  const auto linear = [](int cx, int cy, int) { return 1.0 + 1e-3 * (5 - cy) + 2e-4 * cx; };
-  ks::Particles<2> particles = block(6, 5, linear);
-  averaging.apply(grid, particles, 0.25);
-  for (std::size_t p = 0; p < particles.size(); ++p)
-    CHECK(particles.J[p] == Approx(linear(cell_x(particles, p), cell_y(particles, p), 0)).epsilon(1e-14));
+  const ks::Vec<2> rho0_g(0.0, -1000.0 * 9.81);
+  SECTION("constant K_t: J linear in depth, the top row half full (a free surface inside a cell)") {
+    // J = 1 - rho0 g (H - y) / K_t, exactly linear, 6 x 5 cells against the walls x = 0 and y = 0.
+    const double K = 1e5, H = 4.5 * h;
+    ks::Particles<2> particles = block(6, 5, [](int, int, int) { return 1.0; });
+    ks::Particles<2> column;
+    for (std::size_t p = 0; p < particles.size(); ++p) {
+      if (particles.position[p][1] > H) continue;
+      column.position.push_back(particles.position[p]);
+      column.reference_volume.push_back(particles.reference_volume[p]);
+      column.J.push_back(1.0 - 1000.0 * 9.81 * (H - particles.position[p][1]) / K);
+    }
+    const std::vector<double> before = column.J;
+    averaging.apply(grid, column);
+    const std::vector<double> averaged = column.J;
+    column.J = before;
+    averaging.apply(grid, column, 0.25, rho0_g, [&](double) { return 1.0 / K; });
+    for (std::size_t p = 0; p < column.size(); ++p) CHECK(column.J[p] == Approx(averaged[p]).epsilon(1e-14));
+  }
+  SECTION("the power law at 15 kPa: J from the EOS's own hydrostatic balance") {
+    // K_t varies with depth; the trapezoid of 1 / K_t between two centroids is exact to its curvature.
+    const ks::PowerLawEos eos(15e3, 7.0);
+    const double H = 8 * h;
+    ks::Particles<2> column = block(6, 8, [](int, int, int) { return 1.0; });
+    for (std::size_t p = 0; p < column.size(); ++p)
+      column.J[p] = eos.hydrostatic_J(1000.0 * 9.81 * (H - column.position[p][1]));
+    const std::vector<double> before = column.J;
+    averaging.apply(grid, column);
+    const std::vector<double> averaged = column.J;
+    column.J = before;
+    const double theta = 0.25;
+    averaging.apply(grid, column, theta, rho0_g, [&](double J) { return 1.0 / eos.tangent_bulk_modulus(J); });
+    // Against what a cell-to-cell difference of the column would diffuse: theta rho0 g h / K_t.
+    const double column_step = theta * 1000.0 * 9.81 * h / eos.tangent_bulk_modulus(1.0);
+    for (std::size_t p = 0; p < column.size(); ++p)
+      CHECK(std::abs(column.J[p] - averaged[p]) < 1e-5 * column_step);
+  }
 }
 
-TEST_CASE("the cell-to-cell J diffusion damps a checkerboard by 1 - 8 theta a step inside the fluid",
+TEST_CASE("the cell-to-cell J diffusion keeps the volume, damps, and makes no new extremes", "[cell_J]") {
+  const ks::Grid<2> grid(h, ks::IVec<2>(10, 10));
+  ks::CellAveragedJ<2> averaging(grid);
+  // An irregular body: cells holding 1 to 4 particles of unequal volumes, J scattered by 1e-3.
+  ks::Particles<2> particles = block(
+      7, 6, [](int cx, int cy, int k) { return 1.0 + 1e-3 * std::sin(1.7 * cx + 2.3 * cy * cy + 0.9 * k); });
+  ks::Particles<2> body;
+  for (std::size_t p = 0; p < particles.size(); ++p) {
+    const int cx = cell_x(particles, p), cy = cell_y(particles, p), k = static_cast<int>(p % 4);
+    if (k > (cx * 3 + cy * 5) % 4 || (cx == 3 && cy == 2)) continue;  // 1..4 particles; a hole
+    body.position.push_back(particles.position[p]);
+    body.reference_volume.push_back(particles.reference_volume[p]);
+    body.J.push_back(particles.J[p]);
+  }
+  const auto volume = [&](const ks::Particles<2>& b) {
+    double sum = 0.0;
+    for (std::size_t p = 0; p < b.size(); ++p) sum += b.reference_volume[p] * b.J[p];
+    return sum;
+  };
+  const auto energy = [&](const ks::Particles<2>& b) {  // a convex W(J)
+    double sum = 0.0;
+    for (std::size_t p = 0; p < b.size(); ++p) sum += b.reference_volume[p] * (b.J[p] - 1.0) * (b.J[p] - 1.0);
+    return sum;
+  };
+  ks::Particles<2> averaged = body;
+  averaging.apply(grid, averaged);
+  const auto [low, high] = std::minmax_element(averaged.J.begin(), averaged.J.end());
+  ks::Particles<2> diffused = averaged;
+  // With gravity: the hydrostatic part shifts the fluxes, the volume is kept all the same.
+  averaging.apply(grid, diffused, 0.25, ks::Vec<2>(0.0, -9810.0), [](double) { return 1e-6; });
+  CHECK(volume(diffused) == Approx(volume(averaged)).epsilon(1e-15));
+  diffused = averaged;
+  averaging.apply(grid, diffused, 0.25, ks::Vec<2>::Zero(), [](double) { return 1e-6; });
+  CHECK(volume(diffused) == Approx(volume(averaged)).epsilon(1e-15));
+  CHECK(energy(diffused) < 0.9 * energy(averaged));
+  for (double J : diffused.J) {
+    CHECK(J >= *low);
+    CHECK(J <= *high);
+  }
+  // A column one cell wide with its top and bottom cells raised: the form that skipped a direction without
+  // two neighbours (the first version) pulled the cells next to them up and left them as they were, making
+  // volume and stored energy from nothing (the real-water kick of reports/kinematic-anomaly.md).
+  ks::Particles<2> column =
+      block(1, 6, [](int, int cy, int) { return cy == 0 || cy == 5 ? 1.0 + 1e-4 : 1.0; });
+  ks::Particles<2> column_diffused = column;
+  averaging.apply(grid, column);
+  averaging.apply(grid, column_diffused, 0.25, ks::Vec<2>::Zero(), [](double) { return 1e-6; });
+  CHECK(volume(column_diffused) == Approx(volume(column)).epsilon(1e-15));
+  CHECK(energy(column_diffused) < energy(column));
+}
+
+TEST_CASE("the cell-to-cell J diffusion damps a checkerboard by 1 - 2 theta a step per neighbour cell",
           "[cell_J]") {
   const ks::Grid<2> grid(h, ks::IVec<2>(10, 10));
   ks::CellAveragedJ<2> averaging(grid);
@@ -66,13 +150,12 @@ TEST_CASE("the cell-to-cell J diffusion damps a checkerboard by 1 - 8 theta a st
   const auto sign = [](int cx, int cy) { return (cx + cy) % 2 == 0 ? 1.0 : -1.0; };
   ks::Particles<2> particles =
       block(8, 8, [&](int cx, int cy, int) { return 1.0 + amplitude * sign(cx, cy); });
-  averaging.apply(grid, particles, theta);
+  averaging.apply(grid, particles, theta, ks::Vec<2>::Zero(), [](double) { return 1e-6; });
   for (std::size_t p = 0; p < particles.size(); ++p) {
     const int cx = cell_x(particles, p), cy = cell_y(particles, p);
-    const bool interior_x = 0 < cx && cx < 7;
-    const bool interior_y = 0 < cy && cy < 7;
-    // -4 amplitude sign per direction differenced; none across the block's edges (a free surface).
-    const double factor = 1.0 - 4.0 * theta * (interior_x + interior_y);
+    // Each face with a neighbour moves 2 amplitude theta; the block's edges (a free surface) have none.
+    const int neighbours = (cx > 0) + (cx < 7) + (cy > 0) + (cy < 7);
+    const double factor = 1.0 - 2.0 * theta * neighbours;
     CHECK(particles.J[p] - 1.0 == Approx(amplitude * sign(cx, cy) * factor).epsilon(1e-9));
   }
   // Without diffusion the cell values are kept as they are.

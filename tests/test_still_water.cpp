@@ -136,8 +136,8 @@ TEST_CASE("still water in 2D stays at rest for 0.5 s with pressures on the colum
 
 // The investigation's fix (reports/kinematic-anomaly.md): cell-averaged J with the gap-filling packing
 // correction and the cell-to-cell J diffusion at its largest delta. None of them may move water at rest or
-// pull its pressures off the column weight, cell by cell: the diffusion leaves the hydrostatic J profile
-// (linear across cells) alone and skips the free surface and the walls.
+// pull its pressures off the column weight, cell by cell: the diffusion takes the hydrostatic difference
+// out of every face's flux, and a free surface or a wall has no face.
 TEST_CASE("still water stays at rest with cell_J, the gap-filling correction and the J diffusion",
           "[verification]") {
   SingleThread single_thread;

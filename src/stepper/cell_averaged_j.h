@@ -3,12 +3,16 @@
 // particles in a cell, then every particle takes J_cell (F <- (J_cell / J)^(1/d) F when F is tracked).
 // Serial and in array order: deterministic, and cheap next to the transfers.
 //
-// With a diffusion number theta > 0 (solver.cell_J_diffusion), the cell values are first smoothed from cell
-// to cell: J_c += theta sum_d (J_{c-e_d} - 2 J_c + J_{c+e_d}), along each direction where both neighbours
-// hold particles. That is delta-SPH's density diffusion (Molteni & Colagrossi 2009, D = delta h c) on the
-// cell values: it damps the cell-to-cell J noise that cell averaging leaves and the grid cannot see, leaves
-// a field linear across three cells untouched (the hydrostatic column), and skips a direction at a free
-// surface or a wall rather than reading a one-sided difference there.
+// With a diffusion number theta > 0 (solver.cell_J_diffusion), the cell values are then smoothed from cell
+// to cell, once a step: delta-SPH's density diffusion (Molteni & Colagrossi 2009, D = delta h c) on the cell
+// values, in flux form on the faces between two cells that hold particles,
+//   F_ab = theta min(V0_a, V0_b) (J_b - J_a - dJ_ab),   J_a += F_ab / V0_a,   J_b -= F_ab / V0_b,
+// with V0 a cell's reference volume and dJ_ab = -rho0 g . (x_b - x_a) (1/K_t,a + 1/K_t,b) / 2 the difference
+// hydrostatic balance keeps between the cells' volume centroids (dJ/dz = rho0 g / K_t going up; Antuono et
+// al. 2010 take the hydrostatic part out of the diffused difference the same way). So sum V0 J is kept (no
+// volume from nowhere), sum V0 W(J) can only fall (the fluxes are symmetric: a damping, never a source), a
+// column at rest is left as it is, and a free surface or a wall, having no face, takes no flux. Stable and
+// free of new extremes for theta <= 1 / (2 Dim).
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -32,30 +36,48 @@ class CellAveragedJ {
     }
     sums_.assign(count, {0.0, 0.0});
     cell_J_.assign(count, 0.0);
+    slot_of_.assign(count, 0);
   }
 
   std::size_t particle_bytes() const { return cell_of_.capacity() * sizeof(int); }
-  // Per cell: the sums and J; per occupied cell: its index and the diffused J.
+  // Per cell: the sums and J; per occupied cell: its index, centroid, compliance and change of J.
   std::size_t grid_bytes() const {
-    return sums_.capacity() * sizeof(sums_[0]) +
-           (cell_J_.capacity() + diffused_.capacity()) * sizeof(double) + occupied_.capacity() * sizeof(int);
+    return sums_.capacity() * sizeof(sums_[0]) + cell_J_.capacity() * sizeof(double) +
+           (occupied_.capacity() + slot_of_.capacity()) * sizeof(int) +
+           centroid_.capacity() * sizeof(Vec<Dim>) +
+           (compliance_.capacity() + change_.capacity()) * sizeof(double);
   }
 
-  // theta: the step's diffusion number (0: plain cell averaging).
-  void apply(const Grid<Dim>& grid, Particles<Dim>& particles, double theta = 0.0) {
+  // Plain cell averaging.
+  void apply(const Grid<Dim>& grid, Particles<Dim>& particles) {
+    apply(grid, particles, 0.0, Vec<Dim>::Zero(), [](double) { return 0.0; });
+  }
+
+  // theta: the step's diffusion number; rho0_g: the reference density times gravity; compliance(J):
+  // 1 / K_t(J) of the fluid's EOS.
+  template <class Compliance>
+  void apply(const Grid<Dim>& grid, Particles<Dim>& particles, double theta, const Vec<Dim>& rho0_g,
+             const Compliance& compliance) {
     const std::size_t n = particles.size();
+    const bool diffusing = theta > 0.0;
     cell_of_.resize(n);
     for (std::size_t p = 0; p < n; ++p) {
       int cell = 0;
       for (int d = 0; d < Dim; ++d)
         cell += std::clamp(fast_floor(particles.position[p][d] / grid.h), 0, cells_[d] - 1) * stride_[d];
       cell_of_[p] = cell;
-      if (sums_[cell].second == 0.0) occupied_.push_back(cell);
-      sums_[cell].first += particles.J[p] * particles.reference_volume[p];
-      sums_[cell].second += particles.reference_volume[p];
+      if (sums_[cell].second == 0.0) {
+        if (diffusing) slot_of_[cell] = static_cast<int>(occupied_.size());
+        occupied_.push_back(cell);
+        if (diffusing) centroid_.push_back(Vec<Dim>::Zero());
+      }
+      const double V0 = particles.reference_volume[p];
+      sums_[cell].first += particles.J[p] * V0;
+      sums_[cell].second += V0;
+      if (diffusing) centroid_[slot_of_[cell]] += V0 * particles.position[p];
     }
     for (int cell : occupied_) cell_J_[cell] = sums_[cell].first / sums_[cell].second;
-    if (theta > 0.0) diffuse(theta);
+    if (diffusing) diffuse(theta, rho0_g, compliance);
     const bool track_F = !particles.deformation_gradient.empty();
     for (std::size_t p = 0; p < n; ++p) {
       const double J_cell = cell_J_[cell_of_[p]];
@@ -64,35 +86,52 @@ class CellAveragedJ {
     }
     for (int cell : occupied_) sums_[cell] = {0.0, 0.0};
     occupied_.clear();
+    centroid_.clear();
   }
 
  private:
   bool holds_particles(int cell) const { return sums_[cell].second > 0.0; }
 
-  // One explicit (Jacobi) step of the second differences, stable for theta <= 1 / (2 Dim).
-  void diffuse(double theta) {
-    diffused_.resize(occupied_.size());
-    for (std::size_t k = 0; k < occupied_.size(); ++k) {
-      const int cell = occupied_[k];
-      double second_differences = 0.0;
+  // One explicit step of the face fluxes, each face once (from the cell below it along d), in the order of
+  // the occupied cells: the same sums whatever the threads.
+  template <class Compliance>
+  void diffuse(double theta, const Vec<Dim>& rho0_g, const Compliance& compliance) {
+    const std::size_t count = occupied_.size();
+    compliance_.resize(count);
+    change_.assign(count, 0.0);
+    for (std::size_t k = 0; k < count; ++k) {
+      centroid_[k] /= sums_[occupied_[k]].second;
+      compliance_[k] = compliance(cell_J_[occupied_[k]]);
+    }
+    for (std::size_t a = 0; a < count; ++a) {
+      const int cell = occupied_[a];
+      const double V0_a = sums_[cell].second;
       for (int d = 0, rest = cell; d < Dim; ++d) {
         const int c = rest % cells_[d];
         rest /= cells_[d];
-        if (c == 0 || c == cells_[d] - 1) continue;
-        const int below = cell - stride_[d], above = cell + stride_[d];
-        if (!holds_particles(below) || !holds_particles(above)) continue;
-        second_differences += cell_J_[below] - 2.0 * cell_J_[cell] + cell_J_[above];
+        const int above = cell + stride_[d];
+        if (c == cells_[d] - 1 || !holds_particles(above)) continue;
+        const std::size_t b = static_cast<std::size_t>(slot_of_[above]);
+        const double V0_b = sums_[above].second;
+        const double hydrostatic =
+            -rho0_g.dot(centroid_[b] - centroid_[a]) * 0.5 * (compliance_[a] + compliance_[b]);
+        const double flux = theta * std::min(V0_a, V0_b) * (cell_J_[above] - cell_J_[cell] - hydrostatic);
+        change_[a] += flux / V0_a;
+        change_[b] -= flux / V0_b;
       }
-      diffused_[k] = cell_J_[cell] + theta * second_differences;
     }
-    for (std::size_t k = 0; k < occupied_.size(); ++k) cell_J_[occupied_[k]] = diffused_[k];
+    for (std::size_t k = 0; k < count; ++k) cell_J_[occupied_[k]] += change_[k];
   }
 
   int cells_[Dim], stride_[Dim];
   std::vector<std::pair<double, double>> sums_;  // (sum V, sum V0) per cell
   std::vector<double> cell_J_;                   // per cell, valid where it holds particles
   std::vector<int> cell_of_, occupied_;          // each particle's cell; the cells with particles
-  std::vector<double> diffused_;                 // per occupied cell, the diffused J
+  // Diffusing only: per cell, its place among the occupied; per occupied cell, the volume centroid (sum
+  // V0 x, then divided), 1 / K_t, and the step's change of J.
+  std::vector<int> slot_of_;
+  std::vector<Vec<Dim>> centroid_;
+  std::vector<double> compliance_, change_;
 };
 
 }  // namespace ks

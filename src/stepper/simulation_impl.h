@@ -315,9 +315,14 @@ void Simulation<Dim>::step() {
   // delta-SPH's diffusion number D dt / h^2 with D = delta h c: delta times the step's CFL number, held
   // under the explicit limit 1 / (2 d).
   if (cell_averaged_J_)
-    cell_averaged_J_->apply(
-        grid_, particles_,
-        std::min(scene_.solver.cell_J_diffusion * std::min(effective_cfl_, 1.0), 0.5 / Dim));
+    std::visit(
+        [&](const auto& eos) {
+          cell_averaged_J_->apply(
+              grid_, particles_,
+              std::min(scene_.solver.cell_J_diffusion * std::min(effective_cfl_, 1.0), 0.5 / Dim),
+              material_.density * gravity_, [&](double J) { return 1.0 / eos.tangent_bulk_modulus(J); });
+        },
+        eos_);
   notify(Stage::after_g2p);
   clear_touched_nodes();
   clock_.time += dt;
