@@ -159,7 +159,7 @@ json judge(const Expectation& expectation, const json& summary) {
 int run_check(const std::vector<Expectation>& all, const CheckOptions& options) {
   std::vector<const Expectation*> chosen;
   for (const Expectation& e : all)
-    if (options.tier == "full" || e.tier == "short") chosen.push_back(&e);
+    if (options.tier == "full" || e.tier == "short" || e.named) chosen.push_back(&e);
   std::filesystem::create_directories(options.out_dir);
   // One child `kickscope run` per expectation, as a sweep runs them.
   std::vector<SweepMatrix> matrices(chosen.size());

@@ -16,6 +16,7 @@ struct Expectation {
   std::filesystem::path case_file;      // resolved against the expectation's folder
   std::vector<std::string> overrides;   // the `set` values, as --set assignments
   nlohmann::json expect;                // {status, kick, metrics}
+  bool named = false;                   // its file was named on the command line: runs whatever the tier
 };
 
 // Reads and validates one expectation file, and the scene it makes (SceneError: JSON path, expected,
@@ -30,7 +31,7 @@ nlohmann::json judge(const Expectation& expectation, const nlohmann::json& summa
 
 struct CheckOptions {
   std::filesystem::path out_dir;
-  std::string tier = "short";  // "short": the short tier only; "full": every expectation
+  std::string tier = "short";  // "short": the short tier (and the files named); "full": every expectation
   int jobs = 1;
   int threads = 1;
 };

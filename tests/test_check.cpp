@@ -122,6 +122,23 @@ TEST_CASE("kickscope check runs the expectations and exits 1 naming the case and
   CHECK(report["cases"][0]["pass"] == true);
   CHECK(report["cases"][1]["pass"] == false);
 
+  // A full-tier expectation: left out of a folder's short tier, run when its file is named.
+  const fs::path full = folder.path / "full";
+  fs::create_directories(full);
+  const fs::path full_file = write_expectation(full, "full_only", {{"status", "completed"}});
+  json document = json::parse(ks_test::read_text(full_file));
+  document["tier"] = "full";
+  std::ofstream(full_file) << document.dump(2);
+  const auto [skipped, skipped_output] = check(ks_test::shell_quoted(full.string()), "folder_short");
+  INFO(skipped_output);
+  CHECK(skipped == 0);
+  CHECK(skipped_output.find("0 case(s)") != std::string::npos);
+  const auto [named, named_output] = check(ks_test::shell_quoted(full_file.string()), "file_named");
+  INFO(named_output);
+  CHECK(named == 0);
+  CHECK(named_output.find("1 case(s)") != std::string::npos);
+  CHECK(named_output.find("full_only") != std::string::npos);
+
   const auto [refused, refused_output] = check(ks_test::shell_quoted((folder.path / "missing").string()), "none");
   CHECK(refused == 2);
 }

@@ -1,10 +1,11 @@
 // kickscope: find, replay and fix the kinematic anomaly of MPM. Exit codes: 0 run finished (whatever
 // the physics did; a sweep: every run did), 2 bad input, 1 anything else (ARCHITECTURE.md).
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
-#include <fmt/format.h>
 #include <cstdio>
 #include <filesystem>
 
@@ -127,7 +128,8 @@ int main(int argc, char** argv) {
   check_options.out_dir = "runs/check";
   CLI::App* check = app.add_subcommand(
       "check", "run the regression expectations (cases/regression/) and judge them; exit 1 on a regression");
-  check->add_option("paths", check_paths, "expectation files or folders (default: cases/regression)");
+  check->add_option("paths", check_paths,
+                    "expectation files (run whatever their tier) or folders (default: cases/regression)");
   check->add_option("--tier", check_options.tier, "short (CI) or full")->check(CLI::IsMember({"short", "full"}));
   check->add_option("--jobs", check_options.jobs, "runs at a time")->check(CLI::Range(1, 4096));
   check->add_option("--threads", check_options.threads, "OpenMP threads of each run")->check(CLI::Range(1, 256));
@@ -233,6 +235,8 @@ int main(int argc, char** argv) {
       std::vector<ks::Expectation> expectations;  // every one validated before anything runs
       for (const std::filesystem::path& file : ks::expectation_files(paths))
         expectations.push_back(ks::load_expectation(file));
+      for (ks::Expectation& e : expectations)  // a file named, not found in a folder: run whatever its tier
+        e.named = std::find(paths.begin(), paths.end(), e.file) != paths.end();
       return ks::run_check(expectations, check_options);
     });
   }
