@@ -98,8 +98,8 @@ TEST_CASE("the dam break is bit-identical at every step on 1 and 2 threads, and 
 
 TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 threads", "[determinism]") {
   // Each variant runs its own stage code: FLIP's subtraction, XPIC's extra G2P/P2G passes, MUSL's remap,
-  // USF's early strain update of a full F, the cell-J, packing and nodal-pressure passes, the GIMP stencil. 0.1 s,
-  // about 500 steps, is past the first re-sorts and into the collapse.
+  // USF's early strain update of a full F, the cell-J (and its diffusion), packing and nodal-pressure passes,
+  // the GIMP stencil. 0.1 s, about 500 steps, is past the first re-sorts and into the collapse.
   const Variant variant = GENERATE(values<Variant>({
       {"flip", {"solver.transfer=flip"}},
       {"xpic(2)", {"solver.transfer=xpic", "solver.xpic_order=2"}},
@@ -110,6 +110,9 @@ TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 thread
        {"solver.stabilization=cell_J", "solver.packing_correction=0.5"}},
       {"cell_J with the packing correction filling gaps",
        {"solver.stabilization=cell_J", "solver.packing_correction=0.5", "solver.packing_fill_gaps=true"}},
+      {"the investigation's fix: as above with the cell-to-cell J diffusion",
+       {"solver.stabilization=cell_J", "solver.packing_correction=0.5", "solver.packing_fill_gaps=true",
+        "solver.cell_J_diffusion=0.25"}},
       {"pressure_smoothing", {"solver.stabilization=pressure_smoothing"}},
       {"gimp", {"solver.kernel=gimp"}},
   }));
