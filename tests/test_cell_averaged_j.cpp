@@ -34,6 +34,18 @@ int cell_y(const ks::Particles<2>& particles, std::size_t p) {
   return static_cast<int>(particles.position[p][1] / h);
 }
 
+// The particles for which keep(p) holds, with their positions, volumes and J.
+ks::Particles<2> only(const ks::Particles<2>& particles, const std::function<bool(std::size_t)>& keep) {
+  ks::Particles<2> kept;
+  for (std::size_t p = 0; p < particles.size(); ++p) {
+    if (!keep(p)) continue;
+    kept.position.push_back(particles.position[p]);
+    kept.reference_volume.push_back(particles.reference_volume[p]);
+    kept.J.push_back(particles.J[p]);
+  }
+  return kept;
+}
+
 }  // namespace
 
 TEST_CASE("cell-averaged J gives every particle its cell's volume-weighted mean J", "[cell_J]") {
@@ -56,20 +68,15 @@ TEST_CASE("the cell-to-cell J diffusion leaves a column at rest as it is", "[cel
   SECTION("constant K_t: J linear in depth, the top row half full (a free surface inside a cell)") {
     // J = 1 - rho0 g (H - y) / K_t, exactly linear, 6 x 5 cells against the walls x = 0 and y = 0.
     const double K = 1e5, H = 4.5 * h;
-    ks::Particles<2> particles = block(6, 5, [](int, int, int) { return 1.0; });
-    ks::Particles<2> column;
-    for (std::size_t p = 0; p < particles.size(); ++p) {
-      if (particles.position[p][1] > H) continue;
-      column.position.push_back(particles.position[p]);
-      column.reference_volume.push_back(particles.reference_volume[p]);
-      column.J.push_back(1.0 - 1000.0 * 9.81 * (H - particles.position[p][1]) / K);
-    }
-    const std::vector<double> before = column.J;
-    averaging.apply(grid, column);
-    const std::vector<double> averaged = column.J;
-    column.J = before;
+    const ks::Particles<2> particles = block(6, 5, [](int, int, int) { return 1.0; });
+    ks::Particles<2> column = only(particles, [&](std::size_t p) { return particles.position[p][1] <= H; });
+    for (std::size_t p = 0; p < column.size(); ++p)
+      column.J[p] = 1.0 - 1000.0 * 9.81 * (H - column.position[p][1]) / K;
+    ks::Particles<2> averaged = column;
+    averaging.apply(grid, averaged);
     averaging.apply(grid, column, 0.25, rho0_g, [&](double) { return 1.0 / K; });
-    for (std::size_t p = 0; p < column.size(); ++p) CHECK(column.J[p] == Approx(averaged[p]).epsilon(1e-14));
+    for (std::size_t p = 0; p < column.size(); ++p)
+      CHECK(column.J[p] == Approx(averaged.J[p]).epsilon(1e-14));
   }
   SECTION("the power law at 15 kPa: J from the EOS's own hydrostatic balance") {
     // K_t varies with depth; the trapezoid of 1 / K_t between two centroids is exact to its curvature.
@@ -78,16 +85,14 @@ TEST_CASE("the cell-to-cell J diffusion leaves a column at rest as it is", "[cel
     ks::Particles<2> column = block(6, 8, [](int, int, int) { return 1.0; });
     for (std::size_t p = 0; p < column.size(); ++p)
       column.J[p] = eos.hydrostatic_J(1000.0 * 9.81 * (H - column.position[p][1]));
-    const std::vector<double> before = column.J;
-    averaging.apply(grid, column);
-    const std::vector<double> averaged = column.J;
-    column.J = before;
+    ks::Particles<2> averaged = column;
+    averaging.apply(grid, averaged);
     const double theta = 0.25;
     averaging.apply(grid, column, theta, rho0_g, [&](double J) { return 1.0 / eos.tangent_bulk_modulus(J); });
     // Against what a cell-to-cell difference of the column would diffuse: theta rho0 g h / K_t.
     const double column_step = theta * 1000.0 * 9.81 * h / eos.tangent_bulk_modulus(1.0);
     for (std::size_t p = 0; p < column.size(); ++p)
-      CHECK(std::abs(column.J[p] - averaged[p]) < 1e-5 * column_step);
+      CHECK(std::abs(column.J[p] - averaged.J[p]) < 1e-5 * column_step);
   }
 }
 
@@ -95,16 +100,12 @@ TEST_CASE("the cell-to-cell J diffusion keeps the volume, damps, and makes no ne
   const ks::Grid<2> grid(h, ks::IVec<2>(10, 10));
   ks::CellAveragedJ<2> averaging(grid);
   // An irregular body: cells holding 1 to 4 particles of unequal volumes, J scattered by 1e-3.
-  ks::Particles<2> particles = block(
+  const ks::Particles<2> particles = block(
       7, 6, [](int cx, int cy, int k) { return 1.0 + 1e-3 * std::sin(1.7 * cx + 2.3 * cy * cy + 0.9 * k); });
-  ks::Particles<2> body;
-  for (std::size_t p = 0; p < particles.size(); ++p) {
+  const ks::Particles<2> body = only(particles, [&](std::size_t p) {  // 1..4 particles a cell; a hole
     const int cx = cell_x(particles, p), cy = cell_y(particles, p), k = static_cast<int>(p % 4);
-    if (k > (cx * 3 + cy * 5) % 4 || (cx == 3 && cy == 2)) continue;  // 1..4 particles; a hole
-    body.position.push_back(particles.position[p]);
-    body.reference_volume.push_back(particles.reference_volume[p]);
-    body.J.push_back(particles.J[p]);
-  }
+    return k <= (cx * 3 + cy * 5) % 4 && !(cx == 3 && cy == 2);
+  });
   const auto volume = [&](const ks::Particles<2>& b) {
     double sum = 0.0;
     for (std::size_t p = 0; p < b.size(); ++p) sum += b.reference_volume[p] * b.J[p];
