@@ -9,12 +9,14 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "bench_options.h"
+#include "core_latency.h"
 #include "plain_loop.h"
 #include "scene/scene.h"
 #include "stepper/simulation.h"
@@ -84,7 +86,7 @@ int main(int argc, char** argv) {
   const ks::Scene reference =
       ks::load_scene(std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json", extra);
   std::vector<ks_bench::PlainLoop> yardstick(2, ks_bench::PlainLoop(reference));
-  std::vector<double> yard_one, yard_two, to_yard_one, to_yard_two;
+  std::vector<double> yard_one, yard_two, to_yard_one, to_yard_two, round_trips;
   for (const Variant& variant : variants) {
     if (variant.name.find(options.only) == std::string::npos) continue;
     const bool is_default = &variant == &variants.front();
@@ -106,7 +108,10 @@ int main(int argc, char** argv) {
         second = windows.next(2, steps), first = windows.next(1, steps);
       }
       one.push_back(first);
-      if (!options.one_thread) two.push_back(second), speedup.push_back(second / first);
+      if (!options.one_thread) {
+        two.push_back(second), speedup.push_back(second / first);
+        round_trips.push_back(ks_bench::core_round_trip_ns());
+      }
       if (!is_default) continue;
       yard_one.push_back(ks_bench::plain_loop_window(yardstick, 1, steps));
       to_yard_one.push_back(first / yard_one.back());
@@ -126,6 +131,13 @@ int main(int argc, char** argv) {
   }
   const ks::Simulation<2> sim(reference);
   fmt::print("grid: {} nodes, {:.2f} MB\n", sim.grid().node_count(), sim.memory_use().grid_bytes / 1e6);
+  if (!round_trips.empty()) {
+    const auto [low, high] = std::minmax_element(round_trips.begin(), round_trips.end());
+    fmt::print(
+        "cross-core round trip between the two threads (bench/core_latency.h), after each window pair: "
+        "median {:.0f} ns ({:.0f}..{:.0f})\n",
+        ks_bench::median(round_trips), *low, *high);
+  }
   if (yard_one.empty()) return 0;
   fmt::print(
       "yardstick (bench/plain_loop.h, a plain scalar loop of bspline2 apic J), in the default's windows: "

@@ -23,6 +23,7 @@ add_executable(kickscope_tests
   test_report.cpp
   test_render.cpp
   test_check.cpp
+  test_shares.cpp
 )
 target_link_libraries(kickscope_tests PRIVATE kickscope_replay kickscope_reports kickscope_sweep kickscope_check
                       Catch2::Catch2)

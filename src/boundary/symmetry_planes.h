@@ -13,15 +13,18 @@
 namespace ks {
 
 namespace detail {
-// Calls f(first index of the line) for every line of nodes along `axis` that crosses `range`.
+// Calls f(first index of the line) for every line of nodes along `axis` that crosses `range`, the lines
+// shared among the threads of the enclosing parallel region (each line's nodes are its own).
 template <int Dim, class F>
 void for_each_line(const Grid<Dim>& grid, const NodeRange<Dim>& range, int axis, F&& f) {
   constexpr int G = Grid<Dim>::ghost_layers;
   if constexpr (Dim == 2) {
     const int other = 1 - axis;
+#pragma omp for schedule(static)
     for (int j = range.lo[other]; j <= range.hi[other]; ++j) f((j + G) * grid.stride[other]);
   } else {
     const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+#pragma omp for collapse(2) schedule(static)
     for (int j = range.lo[a]; j <= range.hi[a]; ++j)
       for (int k = range.lo[b]; k <= range.hi[b]; ++k) f((j + G) * grid.stride[a] + (k + G) * grid.stride[b]);
   }
@@ -72,11 +75,15 @@ void on_wall(Vec<Dim>& value, int axis) {
 }
 }  // namespace detail
 
+// The fold and the mirror run the lines of an axis in parallel and the axes one after the other (an
+// implicit barrier each), and take several fields in one pass.
+
 // Adds ghost-node contributions onto their mirror nodes (scalars: mass; vectors: momentum, force).
 // `range` bounds the nodes particles touched this step; nodes outside it hold nothing.
-template <int Dim, class T>
-void fold_into_domain(const Grid<Dim>& grid, std::vector<T>& field, const NodeRange<Dim>& range) {
+template <int Dim, class... T>
+void fold_into_domain(const Grid<Dim>& grid, const NodeRange<Dim>& range, std::vector<T>&... fields) {
   constexpr int G = Grid<Dim>::ghost_layers;
+#pragma omp parallel
   for (int axis = 0; axis < Dim; ++axis) {
     const int s = grid.stride[axis];
     const int upper = G + grid.cells[axis];
@@ -84,29 +91,33 @@ void fold_into_domain(const Grid<Dim>& grid, std::vector<T>& field, const NodeRa
     const bool upper_wall = detail::near_upper_wall(grid, range, axis);
     if (!lower_wall && !upper_wall) continue;
     detail::for_each_line(grid, range, axis, [&](int line) {
-      if (lower_wall) {
-        for (int k = 1; k <= G; ++k)
-          detail::fold_one(field[line + (G + k) * s], field[line + (G - k) * s], axis);
-        detail::self_fold(field[line + G * s], axis);
-      }
-      if (upper_wall) {
-        for (int k = 1; k <= G; ++k)
-          detail::fold_one(field[line + (upper - k) * s], field[line + (upper + k) * s], axis);
-        detail::self_fold(field[line + upper * s], axis);
-      }
+      const auto fold_line = [&](auto& field) {
+        if (lower_wall) {
+          for (int k = 1; k <= G; ++k)
+            detail::fold_one(field[line + (G + k) * s], field[line + (G - k) * s], axis);
+          detail::self_fold(field[line + G * s], axis);
+        }
+        if (upper_wall) {
+          for (int k = 1; k <= G; ++k)
+            detail::fold_one(field[line + (upper - k) * s], field[line + (upper + k) * s], axis);
+          detail::self_fold(field[line + upper * s], axis);
+        }
+      };
+      (fold_line(fields), ...);
     });
   }
 }
 
 template <int Dim, class T>
 void fold_into_domain(const Grid<Dim>& grid, std::vector<T>& field) {
-  fold_into_domain(grid, field, grid.all_nodes());
+  fold_into_domain(grid, grid.all_nodes(), field);
 }
 
 // Sets ghost nodes to the mirror image of their interior twins and zeroes normal components on walls.
-template <int Dim, class T>
-void mirror_into_ghosts(const Grid<Dim>& grid, std::vector<T>& field, const NodeRange<Dim>& range) {
+template <int Dim, class... T>
+void mirror_into_ghosts(const Grid<Dim>& grid, const NodeRange<Dim>& range, std::vector<T>&... fields) {
   constexpr int G = Grid<Dim>::ghost_layers;
+#pragma omp parallel
   for (int axis = 0; axis < Dim; ++axis) {
     const int s = grid.stride[axis];
     const int upper = G + grid.cells[axis];
@@ -114,23 +125,26 @@ void mirror_into_ghosts(const Grid<Dim>& grid, std::vector<T>& field, const Node
     const bool upper_wall = detail::near_upper_wall(grid, range, axis);
     if (!lower_wall && !upper_wall) continue;
     detail::for_each_line(grid, range, axis, [&](int line) {
-      if (lower_wall) {
-        detail::on_wall(field[line + G * s], axis);
-        for (int k = 1; k <= G; ++k)
-          field[line + (G - k) * s] = detail::mirrored(field[line + (G + k) * s], axis);
-      }
-      if (upper_wall) {
-        detail::on_wall(field[line + upper * s], axis);
-        for (int k = 1; k <= G; ++k)
-          field[line + (upper + k) * s] = detail::mirrored(field[line + (upper - k) * s], axis);
-      }
+      const auto mirror_line = [&](auto& field) {
+        if (lower_wall) {
+          detail::on_wall(field[line + G * s], axis);
+          for (int k = 1; k <= G; ++k)
+            field[line + (G - k) * s] = detail::mirrored(field[line + (G + k) * s], axis);
+        }
+        if (upper_wall) {
+          detail::on_wall(field[line + upper * s], axis);
+          for (int k = 1; k <= G; ++k)
+            field[line + (upper + k) * s] = detail::mirrored(field[line + (upper - k) * s], axis);
+        }
+      };
+      (mirror_line(fields), ...);
     });
   }
 }
 
 template <int Dim, class T>
 void mirror_into_ghosts(const Grid<Dim>& grid, std::vector<T>& field) {
-  mirror_into_ghosts(grid, field, grid.all_nodes());
+  mirror_into_ghosts(grid, grid.all_nodes(), field);
 }
 
 }  // namespace ks

@@ -1,7 +1,8 @@
 #pragma once
 // Reordering an array by a gather, new[k] = old[source[k]], in parallel, through a scratch array the caller
-// keeps between calls (a fresh one would be page-faulted in every time). The particle arrays use it when
-// they are re-sorted, and so does every observer that keeps arrays in particle order.
+// keeps between calls (a fresh one would be page-faulted in every time). Observers that keep arrays in
+// particle order use it when the particles are re-sorted (the particles' own arrays go all in one pass:
+// Particles::permute).
 #include <cstddef>
 #include <cstdint>
 #include <vector>

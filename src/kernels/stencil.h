@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <span>
 #include <type_traits>
 #include <variant>
 #include <vector>
 
+#include "core/shares.h"
 #include "core/types.h"
 #include "kernels/cubic_bspline.h"
 #include "kernels/gimp.h"
@@ -129,23 +131,24 @@ class StencilsAhead {
   Stencil<Dim, Kernel> stencils_[batch];
 };
 
-// Calls f(p, stencil of particle p) for every particle p < count, in parallel: an equal contiguous share per
-// thread, each share's stencils formed ahead. For updates that are each particle's own (gathers from the
-// grid, moves), so any split gives the same result; f may move particle p itself, whose stencil is formed
-// before f sees it.
+// Calls f(p, stencil of particle p) for every particle p < count, in parallel: the shares `bounds` gives
+// (core/shares.h; equal ones when empty), what a thread leaves taken by whoever is free, the stencils of
+// each run formed ahead. For updates that are each particle's own (gathers from the grid, moves), so any
+// split gives the same result; f may move particle p itself, whose stencil is formed before f sees it.
 template <int Dim, class Kernel, class F>
 void for_each_stencil_in_order(const Kernel& kernel, const std::vector<Vec<Dim>>& position, double h,
-                               const IVec<Dim>& cells, std::ptrdiff_t count, F&& f) {
+                               const IVec<Dim>& cells, std::ptrdiff_t count,
+                               std::span<const std::ptrdiff_t> bounds, F&& f) {
+  constexpr std::ptrdiff_t run = 128;  // particles a claim takes: ~5 us of a G2P
   const double inv_h = 1.0 / h;
+  Shares shares = Shares::of(count, bounds);
 #pragma omp parallel
-  {
-    const std::ptrdiff_t threads = omp_get_num_threads(), thread = omp_get_thread_num();
-    const std::ptrdiff_t begin = count * thread / threads, end = count * (thread + 1) / threads;
+  shares.run(run, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
     const auto particle_of = [](std::ptrdiff_t k) { return k; };
     StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, position, h, inv_h, cells, particle_of,
                                                                begin, end);
     for (std::ptrdiff_t p = begin; p < end; ++p) f(p, stencils[p]);
-  }
+  });
 }
 
 }  // namespace ks

@@ -4,11 +4,12 @@
 // gradient for viscosity, the deformation gradient when the scheme tracks F rather than J.
 // The observed arrays are computed only for probes (stepper/stage_observer.h): they never feed back into
 // the motion, so they are not part of the state hash.
+#include <algorithm>
 #include <cstdint>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
-#include "core/gather.h"
 #include "core/types.h"
 
 namespace ks {
@@ -29,9 +30,40 @@ struct Particles {
 
   std::size_t size() const { return position.size(); }
 
-  // Reorders every allocated array so that new[k] = old[order[k]].
-  void permute(const std::vector<std::uint32_t>& order) {
-    visit_typed(*this, [&](const char*, auto& array, bool) { permute_array(array, order); });
+  // Reorders every allocated array so that new[k] = old[order[k]], and with them the caller's per-particle
+  // arrays `along`. One parallel region for all of them (a region costs as much as gathering a small
+  // array): in each round, one array of every element type is gathered into that type's scratch, then
+  // swapped with it.
+  template <class... Along>
+  void permute(const std::vector<std::uint32_t>& order, std::vector<Along>&... along) {
+    ArraysByType arrays;
+    const auto add = [&](auto& array) {
+      if (!array.empty())
+        std::get<std::vector<std::remove_reference_t<decltype(array)>*>>(arrays).push_back(&array);
+    };
+    visit_typed(*this, [&](const char*, auto& array, bool) { add(array); });
+    (add(along), ...);
+    std::size_t rounds = 0;
+    for_each_type(arrays, [&](const auto& list) {
+      rounds = std::max(rounds, list.size());
+      if (!list.empty()) scratch_for(list).resize(order.size());
+    });
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
+#pragma omp parallel
+    for (std::size_t round = 0; round < rounds; ++round) {
+      for_each_type(arrays, [&](const auto& list) {
+        if (round >= list.size()) return;
+        const auto& from = *list[round];
+        auto& into = scratch_for(list);
+#pragma omp for schedule(static) nowait
+        for (std::ptrdiff_t k = 0; k < n; ++k) into[k] = from[order[k]];
+      });
+#pragma omp barrier
+#pragma omp single
+      for_each_type(arrays, [&](const auto& list) {
+        if (round < list.size()) list[round]->swap(scratch_for(list));
+      });
+    }
   }
 
   // Calls f(name, data, bytes) for every allocated state array, in a fixed order (state hash, checkpoints).
@@ -77,12 +109,20 @@ struct Particles {
     f("observed_velocity_gradient", self.observed_velocity_gradient, true);
   }
 
-  template <class T>
-  void permute_array(std::vector<T>& array, const std::vector<std::uint32_t>& order) {
-    gather(array, order, std::get<std::vector<T>>(scratch_));
+  using Scratch = std::tuple<std::vector<Vec<Dim>>, std::vector<double>, std::vector<Mat<Dim>>,
+                             std::vector<std::uint32_t>>;
+  using ArraysByType =
+      std::tuple<std::vector<std::vector<Vec<Dim>>*>, std::vector<std::vector<double>*>,
+                 std::vector<std::vector<Mat<Dim>>*>, std::vector<std::vector<std::uint32_t>*>>;
+  template <class F>
+  static void for_each_type(ArraysByType& arrays, F&& f) {
+    std::apply([&](auto&... lists) { (f(lists), ...); }, arrays);
   }
-  std::tuple<std::vector<Vec<Dim>>, std::vector<double>, std::vector<Mat<Dim>>, std::vector<std::uint32_t>>
-      scratch_;
+  template <class T>
+  std::vector<T>& scratch_for(const std::vector<std::vector<T>*>&) {
+    return std::get<std::vector<T>>(scratch_);
+  }
+  Scratch scratch_;
 
   template <class F, class T>
   static void visit_array(F& f, const char* name, const std::vector<T>& array) {

@@ -56,12 +56,12 @@ class PackingCorrection {
     for (std::ptrdiff_t p = 0; p < n; ++p)
       volume_per_mass_[p] = particles.J[p] * particles.reference_volume[p] / particles.mass[p];
     p2g_mass_weighted(kernel, particles, volume_per_mass_, bins, grid, overfill_);
-    fold_into_domain(grid, overfill_, bins.active_range());
+    fold_into_domain(grid, bins.active_range(), overfill_);
     const double cell_volume = std::pow(grid.h, Dim);
     if (!fill_gaps_) {
       bins.for_each_active_node(
           grid, [&](int i) { overfill_[i] = std::max(overfill_[i] / cell_volume - 1.0, 0.0); });
-      mirror_into_ghosts(grid, overfill_, bins.active_range());
+      mirror_into_ghosts(grid, bins.active_range(), overfill_);
       return;
     }
     // phi - 1 everywhere first (fill_), then the signed misfit where every node within two of it is at
@@ -69,7 +69,7 @@ class PackingCorrection {
     // from 1 to 0 over the two node rows at a free surface, which is under-filled by nature and must not
     // be pulled in (with the 3 x 3 neighbours alone the row below the surface row would be).
     bins.for_each_active_node(grid, [&](int i) { fill_[i] = overfill_[i] / cell_volume - 1.0; });
-    mirror_into_ghosts(grid, fill_, bins.active_range());
+    mirror_into_ghosts(grid, bins.active_range(), fill_);
     constexpr int neighbours = Dim == 2 ? 25 : 125;
     int offsets[neighbours];  // of the nodes within two along every axis
     for (int k = 0; k < neighbours; ++k) {
@@ -81,7 +81,7 @@ class PackingCorrection {
       for (int k = 0; inside && k < neighbours; ++k) inside = fill_[i + offsets[k]] >= -0.5;
       overfill_[i] = inside ? fill_[i] : std::max(fill_[i], 0.0);
     });
-    mirror_into_ghosts(grid, overfill_, bins.active_range());
+    mirror_into_ghosts(grid, bins.active_range(), overfill_);
   }
 
   // Shifts the particles (at their end-of-step positions) down the over-fill's gradient, then clears
@@ -93,7 +93,7 @@ class PackingCorrection {
     const double* const overfill = overfill_.data();  // a local copy: the position stores may alias it
     for_each_stencil_in_order(
         kernel, particles.position, grid.h, grid.cells, static_cast<std::ptrdiff_t>(particles.size()),
-        [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
+        bins.particle_bounds(), [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
           const int base = grid.index(stencil.base);
           Vec<Dim> gradient = Vec<Dim>::Zero();
           stencil.for_each_node(grid.stride,

@@ -4,16 +4,23 @@
 // common node (a particle in cell c touches nodes c-1..c+2 with every kernel). Colours run in a fixed
 // order and each tile's particles in array order, so every node receives its contributions in the same
 // order whatever the thread count: bit-identical results without atomics (ARCHITECTURE.md).
-// The bins also give the node tiles touched this step, so the grid is cleared and updated only there.
+// The bins also give the node tiles touched this step, so the grid is cleared and updated only there,
+// and the step's partition of the work among the threads: share k is a run of particle tiles holding an
+// equal part of the particles, with their positions in the array (the arrays are in tile order) and the
+// node tiles about them. Every pass of the step splits by it, so a thread finds its particles and nodes
+// in its own core's cache from pass to pass (core/shares.h); what a slowed thread leaves, the other takes.
 #include <omp.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <span>
 #include <vector>
 
 #include "core/fast_floor.h"
+#include "core/shares.h"
 #include "state/grid.h"
 
 namespace ks {
@@ -36,7 +43,9 @@ class ParticleBins {
       node_tile_count_ *= node_tiles_[d];
     }
     tile_begin_.assign(particle_tile_count_ + 1, 0);
+    counted_tiles_ = {0, particle_tile_count_ - 1};  // before the first build, every entry is to be set
     node_tile_marked_.assign(node_tile_count_, 0);
+    partition();
   }
 
   // Counting sort of the particles by tile, stable (array order within a tile), so the order does not
@@ -49,13 +58,25 @@ class ParticleBins {
 #pragma omp parallel
     {
       const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+      // The counts are all zero between builds (each share clears what it used); a new team size starts
+      // them afresh.
 #pragma omp single
-      share_counts_.assign(static_cast<std::size_t>(threads) * particle_tile_count_, 0u);
+      if (share_counts_.size() != static_cast<std::size_t>(threads) * particle_tile_count_) {
+        share_counts_.assign(static_cast<std::size_t>(threads) * particle_tile_count_, 0u);
+        share_tile_range_.resize(threads);
+      }
       std::uint32_t* counts = share_counts_.data() + static_cast<std::size_t>(thread) * particle_tile_count_;
-      const std::size_t first = n * thread / threads, last = n * (thread + 1) / threads;
+      // The last step's share of the particles, which this thread's core holds; a share per thread, in
+      // array order, as the stable sort needs.
+      const bool same_split = particle_bounds_.size() == static_cast<std::size_t>(threads) + 1 &&
+                              particle_bounds_.back() == static_cast<std::ptrdiff_t>(n);
+      const std::size_t first = same_split ? particle_bounds_[thread] : n * thread / threads;
+      const std::size_t last = same_split ? particle_bounds_[thread + 1] : n * (thread + 1) / threads;
       // Counted by runs of one tile: the arrays are in tile order since the last re-sort, and a run's
       // count kept in a register spares a chain of increments through memory, one per particle.
+      // The tiles particles are in span a small part of the domain's: the prefix sums run over that range.
       std::uint32_t run_tile = 0, run = 0;
+      std::uint32_t lowest = std::numeric_limits<std::uint32_t>::max(), highest = 0;
       for (std::size_t p = first; p < last; ++p) {
         int tile = 0, stride = 1;
         for (int d = 0; d < Dim; ++d) {
@@ -68,15 +89,27 @@ class ParticleBins {
           counts[run_tile] += run;
           run_tile = tile_of_[p];
           run = 0;
+          lowest = std::min(lowest, run_tile), highest = std::max(highest, run_tile);
         }
         ++run;
       }
       counts[run_tile] += run;
+      if (first < last) lowest = std::min(lowest, tile_of_[first]), highest = std::max(highest, run_tile);
+      share_tile_range_[thread] = {lowest, highest};
 #pragma omp barrier
 #pragma omp single
       {
+        // Tiles below the range start at slot 0 and those above at n; of the entries outside it, only
+        // those inside the last build's range can hold anything else.
+        std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
+        for (const auto& [share_lo, share_hi] : share_tile_range_)
+          lo = std::min(lo, share_lo), hi = std::max(hi, share_hi);
+        if (lo > hi) lo = hi = 0;  // no particles
+        for (int t = counted_tiles_[0]; t < static_cast<int>(lo); ++t) tile_begin_[t] = 0;
+        for (int t = hi + 1; t <= counted_tiles_[1]; ++t) tile_begin_[t] = static_cast<std::uint32_t>(n);
+        counted_tiles_ = {static_cast<int>(lo), static_cast<int>(hi)};
         std::uint32_t next = 0;
-        for (int t = 0; t < particle_tile_count_; ++t) {
+        for (int t = lo; t <= static_cast<int>(hi); ++t) {
           tile_begin_[t] = next;
           for (int share = 0; share < threads; ++share) {
             std::uint32_t& count = share_counts_[static_cast<std::size_t>(share) * particle_tile_count_ + t];
@@ -87,6 +120,7 @@ class ParticleBins {
         }
         tile_begin_[particle_tile_count_] = next;
       }
+      const int lo = counted_tiles_[0], hi = counted_tiles_[1];
       // The same by runs: the next free slot of the run's tile stays in a register.
       run_tile = 0;
       std::uint32_t slot = counts[0];
@@ -98,6 +132,7 @@ class ParticleBins {
         }
         order_[slot++] = static_cast<std::uint32_t>(p);
       }
+      std::fill(counts + lo, counts + hi + 1, 0u);
     }
     collect_tiles();
   }
@@ -113,76 +148,80 @@ class ParticleBins {
   const NodeRange<Dim>& active_range() const {
     return active_range_;
   }
+  // Where each thread's share of the particle array begins, one more entry than threads (the last is the
+  // particle count; all zero before the first build, which Shares::of takes for equal shares).
+  std::span<const std::ptrdiff_t> particle_bounds() const {
+    return particle_bounds_;
+  }
   std::size_t particle_bytes() const {
     return (tile_of_.capacity() + order_.capacity()) * sizeof(std::uint32_t);
   }
 
   // Calls f(particles, count) with the particle indices of every tile, colour by colour, tiles of a
-  // colour in parallel (a tile per call: the caller's particle loop is its own, and inlined). Each thread
-  // takes a contiguous run of the colour's tiles holding an equal share of its particles: balanced, and
-  // the runs are far apart, so threads do not write to the same cache lines. Any split gives the same
-  // result, as tiles of one colour touch disjoint nodes.
+  // colour in parallel (a tile per call: the caller's particle loop is its own, and inlined). A thread
+  // takes its share's tiles of the colour; the shares are far apart, so threads do not write to the same
+  // cache lines. Any split gives the same result, as tiles of one colour touch disjoint nodes.
   template <class F>
   void for_each_tile_colored(F&& f) const {
+    std::vector<Shares> shares;
+    shares.reserve(colors);
+    for (int color = 0; color < colors; ++color) shares.emplace_back(color_bounds_[color]);
 #pragma omp parallel
-    {
-      const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
-      for (int color = 0; color < colors; ++color) {
-        const std::vector<int>& tiles = tiles_by_color_[color];
-        const std::vector<std::uint32_t>& before = particles_before_[color];
-        const std::uint32_t total = before.back();
-        const std::uint32_t from = static_cast<std::uint32_t>(std::uint64_t(total) * thread / threads);
-        const std::uint32_t to = static_cast<std::uint32_t>(std::uint64_t(total) * (thread + 1) / threads);
-        // The tiles whose first particle falls in [from, to).
-        const auto first = std::lower_bound(before.begin(), before.end() - 1, from) - before.begin();
-        const auto last = std::lower_bound(before.begin(), before.end() - 1, to) - before.begin();
-        for (auto i = first; i < last; ++i) {
-          const int t = tiles[i];
-          f(order_.data() + tile_begin_[t], std::ptrdiff_t(tile_begin_[t + 1] - tile_begin_[t]));
-        }
+    for (int color = 0; color < colors; ++color) {
+      const std::vector<int>& tiles = tiles_by_color_[color];
+      shares[color].run(1, [&](std::ptrdiff_t i, std::ptrdiff_t) {
+        const int t = tiles[i];
+        f(order_.data() + tile_begin_[t], std::ptrdiff_t(tile_begin_[t + 1] - tile_begin_[t]));
+      });
 #pragma omp barrier
-      }
     }
   }
 
   // Calls f(linear node index) for every node of the node tiles touched this step, in parallel.
   template <class F>
   void for_each_active_node(const Grid<Dim>& grid, F&& f) const {
-    const int count = static_cast<int>(active_node_tiles_.size());
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < count; ++i) {
-      IVec<Dim> tile;
-      int rest = active_node_tiles_[i];
-      for (int d = 0; d < Dim; ++d) {
-        tile[d] = rest % node_tiles_[d];
-        rest /= node_tiles_[d];
-      }
-      IVec<Dim> lo, hi;  // physical node range [lo, hi) of the tile, clipped to the grid
-      for (int d = 0; d < Dim; ++d) {
-        lo[d] = std::max(tile[d] * tile_cells - tile_cells, -Grid<Dim>::ghost_layers);
-        hi[d] = std::min(tile[d] * tile_cells, grid.cells[d] + Grid<Dim>::ghost_layers + 1);
-      }
-      if constexpr (Dim == 2) {
-        for (int y = lo[1]; y < hi[1]; ++y) {
-          const int row = grid.index(IVec<2>(lo[0], y));
-          for (int x = 0; x < hi[0] - lo[0]; ++x) f(row + x);
-        }
-      } else {
-        for (int z = lo[2]; z < hi[2]; ++z)
-          for (int y = lo[1]; y < hi[1]; ++y) {
-            const int row = grid.index(IVec<3>(lo[0], y, z));
-            for (int x = 0; x < hi[0] - lo[0]; ++x) f(row + x);
-          }
-      }
-    }
+    // A node costs a few nanoseconds: each thread claims its whole share at once (a thread that has not
+    // started when its partner is done loses it to the partner).
+    Shares shares(node_bounds_);
+#pragma omp parallel
+    shares.run(active_node_tiles_.size(), [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+      for (std::ptrdiff_t i = begin; i < end; ++i) for_tile_nodes(grid, i, f);
+    });
   }
 
  private:
+  template <class F>
+  void for_tile_nodes(const Grid<Dim>& grid, std::ptrdiff_t i, F& f) const {
+    IVec<Dim> tile;
+    int rest = active_node_tiles_[i];
+    for (int d = 0; d < Dim; ++d) {
+      tile[d] = rest % node_tiles_[d];
+      rest /= node_tiles_[d];
+    }
+    IVec<Dim> lo, hi;  // physical node range [lo, hi) of the tile, clipped to the grid
+    for (int d = 0; d < Dim; ++d) {
+      lo[d] = std::max(tile[d] * tile_cells - tile_cells, -Grid<Dim>::ghost_layers);
+      hi[d] = std::min(tile[d] * tile_cells, grid.cells[d] + Grid<Dim>::ghost_layers + 1);
+    }
+    if constexpr (Dim == 2) {
+      for (int y = lo[1]; y < hi[1]; ++y) {
+        const int row = grid.index(IVec<2>(lo[0], y));
+        for (int x = 0; x < hi[0] - lo[0]; ++x) f(row + x);
+      }
+    } else {
+      for (int z = lo[2]; z < hi[2]; ++z)
+        for (int y = lo[1]; y < hi[1]; ++y) {
+          const int row = grid.index(IVec<3>(lo[0], y, z));
+          for (int x = 0; x < hi[0] - lo[0]; ++x) f(row + x);
+        }
+    }
+  }
+
   void collect_tiles() {
     for (auto& list : tiles_by_color_) list.clear();
-    for (auto& list : particles_before_) list.assign(1, 0u);
     active_node_tiles_.clear();
-    for (int t = 0; t < particle_tile_count_; ++t) {
+    marked_node_tiles_ = {node_tile_count_, -1};
+    for (int t = counted_tiles_[0]; t <= counted_tiles_[1]; ++t) {
       if (tile_begin_[t] == tile_begin_[t + 1]) continue;
       IVec<Dim> tile;
       int rest = t, color = 0;
@@ -192,13 +231,11 @@ class ParticleBins {
         color |= (tile[d] & 1) << d;
       }
       tiles_by_color_[color].push_back(t);
-      particles_before_[color].push_back(particles_before_[color].back() + tile_begin_[t + 1] -
-                                         tile_begin_[t]);
       // A particle in tile t touches nodes 4t-1..4t+5: node tiles t..t+2.
       mark_node_tiles(tile);
     }
     IVec<Dim> lo = node_tiles_, hi = IVec<Dim>::Constant(-1);
-    for (int t = 0; t < node_tile_count_; ++t)
+    for (int t = marked_node_tiles_[0]; t <= marked_node_tiles_[1]; ++t)
       if (node_tile_marked_[t]) {
         active_node_tiles_.push_back(t);
         node_tile_marked_[t] = 0;
@@ -213,6 +250,57 @@ class ParticleBins {
       active_range_.lo[d] = std::max(lo[d] * tile_cells - tile_cells, -Grid<Dim>::ghost_layers);
       active_range_.hi[d] = std::min(hi[d] * tile_cells - 1, cells_[d] + Grid<Dim>::ghost_layers);
     }
+    partition();
+  }
+
+  // Share k: the particle tiles from the first whose particles start at or after an equal k-th part of
+  // them; the colours' tiles and the node tiles split where those tiles begin (a node tile goes with the
+  // particle tile at its centre: node tile s holds the nodes of particle tile s - 1).
+  void partition() {
+    const int threads = omp_get_max_threads();
+    const std::uint64_t n = tile_begin_.back();
+    std::vector<int> first_tile(threads + 1);
+    particle_bounds_.resize(threads + 1);
+    for (int k = 0; k <= threads; ++k) {
+      first_tile[k] = k == threads
+                          ? particle_tile_count_
+                          : static_cast<int>(std::lower_bound(tile_begin_.begin(), tile_begin_.end() - 1,
+                                                              n * k / threads) -
+                                             tile_begin_.begin());
+      particle_bounds_[k] = tile_begin_[first_tile[k]];
+    }
+    for (int color = 0; color < colors; ++color) {
+      const std::vector<int>& tiles = tiles_by_color_[color];
+      color_bounds_[color].resize(threads + 1);
+      for (int k = 0; k <= threads; ++k)
+        color_bounds_[color][k] = std::lower_bound(tiles.begin(), tiles.end(), first_tile[k]) - tiles.begin();
+    }
+    node_bounds_.resize(threads + 1);
+    for (int k = 0; k <= threads; ++k) {
+      if (k == 0 || k == threads) {  // the ghost layers' tiles before the first particle tile go to share 0
+        node_bounds_[k] = k == 0 ? 0 : static_cast<std::ptrdiff_t>(active_node_tiles_.size());
+        continue;
+      }
+      IVec<Dim> start;  // the coordinates of share k's first particle tile
+      for (int d = 0, rest = first_tile[k]; d < Dim; ++d) {
+        start[d] = rest % particle_tiles_[d];
+        rest /= particle_tiles_[d];
+      }
+      // Node tiles in index order are in the lexicographic order of their coordinates, highest axis first.
+      const auto before_start = [&](int node_tile) {
+        IVec<Dim> centre;
+        for (int d = 0, rest = node_tile; d < Dim; ++d) {
+          centre[d] = rest % node_tiles_[d] - 1;
+          rest /= node_tiles_[d];
+        }
+        for (int d = Dim - 1; d >= 0; --d)
+          if (centre[d] != start[d]) return centre[d] < start[d];
+        return false;
+      };
+      node_bounds_[k] =
+          std::partition_point(active_node_tiles_.begin(), active_node_tiles_.end(), before_start) -
+          active_node_tiles_.begin();
+    }
   }
 
   void mark_node_tiles(const IVec<Dim>& tile) {
@@ -225,6 +313,8 @@ class ParticleBins {
         stride *= node_tiles_[d];
       }
       node_tile_marked_[index] = 1;
+      marked_node_tiles_[0] = std::min(marked_node_tiles_[0], index);
+      marked_node_tiles_[1] = std::max(marked_node_tiles_[1], index);
     }
   }
 
@@ -233,10 +323,15 @@ class ParticleBins {
   int particle_tile_count_ = 0, node_tile_count_ = 0;
   std::vector<std::uint32_t> tile_of_, order_, tile_begin_, share_counts_;
   std::array<std::vector<int>, colors> tiles_by_color_;
-  // particles_before_[c][i]: particles in the first i tiles of colour c (one more entry than tiles).
-  std::array<std::vector<std::uint32_t>, colors> particles_before_;
+  std::vector<std::array<std::uint32_t, 2>> share_tile_range_;  // per share: its lowest and highest tile
+  std::array<int, 2> counted_tiles_{0, 0};       // the tiles the last build counted (all others are empty)
+  std::array<int, 2> marked_node_tiles_{0, -1};  // the lowest and highest node tile marked
   std::vector<int> active_node_tiles_;
   std::vector<std::uint8_t> node_tile_marked_;
+  // The partition (partition()): share bounds in the particle array, in each colour's tile list and in
+  // the active node tiles.
+  std::vector<std::ptrdiff_t> particle_bounds_, node_bounds_;
+  std::array<std::vector<std::ptrdiff_t>, colors> color_bounds_;
 };
 
 }  // namespace ks

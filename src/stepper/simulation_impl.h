@@ -3,6 +3,7 @@
 // simulation_3d.cpp (two translation units, so the two builds run in parallel).
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <type_traits>
 
 #include "boundary/symmetry_planes.h"
@@ -78,6 +79,15 @@ void with_g2p_rules(VelocityRule rule, DeformationKind deformation, F&& f) {
   } else {
     by_deformation(std::integral_constant<VelocityRule, VelocityRule::pic>{});
   }
+}
+
+// std::tie(x) when Take, else an empty tuple (to pass on a compile-time selection of arguments).
+template <bool Take, class T>
+auto tie_if(T& x) {
+  if constexpr (Take)
+    return std::tie(x);
+  else
+    return std::tuple<>();
 }
 
 template <int Dim, class Kernel, G2PParts Parts>
@@ -300,8 +310,10 @@ void Simulation<Dim>::step() {
   effective_cfl_ = dt * measures_.max_signal_speed_tangent / grid_.h;
   bins_.build(particles_.position, grid_);
   if (clock_.step % scene_.solver.sort_interval == 0) {
-    particles_.permute(bins_.order());
-    volume_stress_current_ = false;  // in the old order: formed again (cheaper than re-sorting it)
+    if (volume_stress_current_)
+      particles_.permute(bins_.order(), volume_stress_);  // V sigma along: cheaper than forming it again
+    else
+      particles_.permute(bins_.order());
     ++resorts_;
     bins_.reset_order_to_identity();
   }
@@ -358,6 +370,7 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
       compute_grid_velocity();
       G2PFields<Dim> strain_fields;
       strain_fields.deformation = &grid_.velocity;
+      strain_fields.particle_bounds = bins_.particle_bounds();
       attach_deformation_outputs(strain_fields);
       detail::run_g2p<Dim, Kernel, G2PParts{false, false, true}>(kernel, rule, solver.deformation,
                                                                  strain_fields, dt, grid_, particles_);
@@ -386,7 +399,7 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
         const double m = grid_.mass[i];
         grid_.velocity_aux[i] = m > 0.0 ? Vec<Dim>(grid_.momentum[i] / m) : Vec<Dim>::Zero();
       });
-      mirror_into_ghosts(grid_, grid_.velocity_aux, bins_.active_range());
+      mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity_aux);
       fields.deformation = &grid_.velocity_aux;
       detail::run_g2p<Dim, Kernel, G2PParts{false, true, true}>(kernel, rule, solver.deformation, fields, dt,
                                                                 grid_, particles_);
@@ -403,9 +416,11 @@ void Simulation<Dim>::scatter(const Kernel& kernel) {
     p2g<Dim, Kernel, Fields.momentum, Fields>(kernel, particles_, volume_stress_, gravity_, bins_, grid_);
   else
     p2g<Dim, Kernel, false, Fields>(kernel, particles_, volume_stress_, gravity_, bins_, grid_);
-  if constexpr (Fields.mass) fold_into_domain(grid_, grid_.mass, bins_.active_range());
-  if constexpr (Fields.momentum) fold_into_domain(grid_, grid_.momentum, bins_.active_range());
-  if constexpr (Fields.force) fold_into_domain(grid_, grid_.force, bins_.active_range());
+  // The scattered fields folded in one pass.
+  std::apply(
+      [&](auto&... fields) { fold_into_domain(grid_, bins_.active_range(), fields...); },
+      std::tuple_cat(detail::tie_if<Fields.mass>(grid_.mass), detail::tie_if<Fields.momentum>(grid_.momentum),
+                     detail::tie_if<Fields.force>(grid_.force)));
 }
 
 template <int Dim>
@@ -435,13 +450,13 @@ void Simulation<Dim>::smooth_pressure(const Kernel& kernel) {
       },
       eos_);
   p2g_mass_weighted(kernel, particles_, pressure_, bins_, grid_, grid_.scalar);
-  fold_into_domain(grid_, grid_.scalar, bins_.active_range());
+  fold_into_domain(grid_, bins_.active_range(), grid_.scalar);
   bins_.for_each_active_node(grid_, [&](int i) {
     const double m = grid_.mass[i];
     grid_.scalar[i] = m > 0.0 ? grid_.scalar[i] / m : 0.0;
   });
-  mirror_into_ghosts(grid_, grid_.scalar, bins_.active_range());
-  g2p_interpolate(kernel, grid_.scalar, grid_, particles_, smoothed_pressure_);
+  mirror_into_ghosts(grid_, bins_.active_range(), grid_.scalar);
+  g2p_interpolate(kernel, grid_.scalar, grid_, particles_, bins_.particle_bounds(), smoothed_pressure_);
 }
 
 // V_p sigma_p (materials/fluid.h) from the current state, with the nodal-smoothed pressure when that is on.
@@ -488,7 +503,7 @@ void Simulation<Dim>::compute_grid_velocity() {
   bins_.for_each_active_node(grid_, [&](int i) {
     grid_.velocity[i] = detail::velocity_from_momentum(grid_.momentum[i], grid_.mass[i]);
   });
-  mirror_into_ghosts(grid_, grid_.velocity, bins_.active_range());
+  mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity);
 }
 
 template <int Dim>
@@ -498,7 +513,7 @@ void Simulation<Dim>::apply_grid_forces(double dt) {
     grid_.velocity_new[i] =
         detail::accelerated_velocity(grid_.velocity[i], grid_.force[i], grid_.mass[i], min_mass, dt);
   });
-  mirror_into_ghosts(grid_, grid_.velocity_new, bins_.active_range());
+  mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity_new);
 }
 
 // Both of the above in one pass over the nodes (one parallel region fewer per step). The same numbers: the
@@ -511,8 +526,7 @@ void Simulation<Dim>::compute_grid_velocity_and_apply_forces(double dt) {
     grid_.velocity[i] = detail::velocity_from_momentum(grid_.momentum[i], m);
     grid_.velocity_new[i] = detail::accelerated_velocity(grid_.velocity[i], grid_.force[i], m, min_mass, dt);
   });
-  mirror_into_ghosts(grid_, grid_.velocity, bins_.active_range());
-  mirror_into_ghosts(grid_, grid_.velocity_new, bins_.active_range());
+  mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity, grid_.velocity_new);
 }
 
 // What the velocity update of the G2P reads (transfers/g2p.h): v^{n+1}, and for the FLIP family the
@@ -522,6 +536,7 @@ template <class Kernel>
 G2PFields<Dim> Simulation<Dim>::transfer_fields(const Kernel& kernel) {
   G2PFields<Dim> fields;
   fields.motion = &grid_.velocity_new;
+  fields.particle_bounds = bins_.particle_bounds();
   attach_deformation_outputs(fields);
   switch (scene_.solver.transfer) {
     case TransferKind::flip:
@@ -530,7 +545,7 @@ G2PFields<Dim> Simulation<Dim>::transfer_fields(const Kernel& kernel) {
     case TransferKind::blend: {
       const double a = scene_.solver.flip_fraction;
       bins_.for_each_active_node(grid_, [&](int i) { grid_.velocity_aux[i] = a * grid_.velocity[i]; });
-      mirror_into_ghosts(grid_, grid_.velocity_aux, bins_.active_range());
+      mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity_aux);
       fields.subtract = &grid_.velocity_aux;
       fields.flip_weight = a;
       break;
@@ -559,22 +574,22 @@ void Simulation<Dim>::apply_xpic(const Kernel& kernel) {
   });
   double sign = -1.0;
   for (int k = 2; k <= m; ++k) {
-    g2p_interpolate(kernel, xpic_previous_, grid_, particles_, xpic_particle_);
+    g2p_interpolate(kernel, xpic_previous_, grid_, particles_, bins_.particle_bounds(), xpic_particle_);
     bins_.for_each_active_node(grid_, [&](int i) { xpic_next_[i].setZero(); });
     p2g_mass_weighted(kernel, particles_, xpic_particle_, bins_, grid_, xpic_next_);
-    fold_into_domain(grid_, xpic_next_, bins_.active_range());
+    fold_into_domain(grid_, bins_.active_range(), xpic_next_);
     const double scale = static_cast<double>(m - k + 1) / k;
     bins_.for_each_active_node(grid_, [&](int i) {
       const double mass = grid_.mass[i];
       xpic_next_[i] = mass > 0.0 ? Vec<Dim>((scale / mass) * xpic_next_[i]) : Vec<Dim>::Zero();
       v_star[i] += sign * xpic_next_[i];
     });
-    mirror_into_ghosts(grid_, xpic_next_, bins_.active_range());
+    mirror_into_ghosts(grid_, bins_.active_range(), xpic_next_);
     std::swap(xpic_previous_, xpic_next_);
     sign = -sign;
   }
   bins_.for_each_active_node(grid_, [&](int i) { v_star[i] = grid_.velocity[i] - v_star[i]; });
-  mirror_into_ghosts(grid_, v_star, bins_.active_range());
+  mirror_into_ghosts(grid_, bins_.active_range(), v_star);
 }
 
 template <int Dim>
@@ -594,7 +609,10 @@ void Simulation<Dim>::refresh_measures() {
                              material_.K, scene_.solver.wave_speed == WaveSpeedKind::initial_K};
   std::vector<Mat<Dim>>* stress = stress_with_measures_ ? &volume_stress_ : nullptr;
   measures_ = std::visit(
-      [&](const auto& eos) { return measure_state(particles_, eos, inputs, gravity_, domain_size_, stress); },
+      [&](const auto& eos) {
+        return measure_state(particles_, eos, inputs, gravity_, domain_size_, stress,
+                             bins_.particle_bounds());
+      },
       eos_);
   volume_stress_current_ = stress_with_measures_;
 }

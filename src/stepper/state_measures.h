@@ -7,9 +7,11 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "core/shares.h"
 #include "materials/bulk_viscosity.h"
 #include "materials/fluid.h"
 #include "materials/newtonian_viscosity.h"
@@ -46,8 +48,9 @@ struct MeasureInputs {
 template <int Dim, class Eos>
 StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, const MeasureInputs& in,
                             const Vec<Dim>& gravity, const Vec<Dim>& domain_size,
-                            std::vector<Mat<Dim>>* volume_stress = nullptr) {
-  constexpr int chunk = 512;  // small enough for an even split over the threads, fixed for determinism
+                            std::vector<Mat<Dim>>* volume_stress = nullptr,
+                            std::span<const std::ptrdiff_t> particle_bounds = {}) {
+  constexpr int chunk = 64;  // fixed, for sums that do not depend on the thread count
   const int n = static_cast<int>(particles.size());
   const int chunks = (n + chunk - 1) / chunk;
   struct Partial {
@@ -62,8 +65,16 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
   const bool viscous = has_L && in.viscosity > 0.0;
   const bool bulk_viscous = has_L && in.bulk_alpha_h > 0.0;
   if (volume_stress) volume_stress->resize(particles.size());
-#pragma omp parallel for schedule(static)
-  for (int c = 0; c < chunks; ++c) {
+  // The threads' shares of the chunks: those of the particles, to the nearest chunk.
+  const Shares particle_shares = Shares::of(n, particle_bounds);
+  std::vector<std::ptrdiff_t> chunk_bounds(particle_shares.count() + 1);
+  for (int k = 0; k <= particle_shares.count(); ++k)
+    chunk_bounds[k] = std::min<std::ptrdiff_t>(chunks, (particle_shares.bound(k) + chunk / 2) / chunk);
+  chunk_bounds.back() = chunks;
+  Shares shares(std::move(chunk_bounds));
+#pragma omp parallel
+  shares.run(1, [&](std::ptrdiff_t chunk_index, std::ptrdiff_t) {
+    const int c = static_cast<int>(chunk_index);
     Partial s;  // a local: the stress stores could alias partials[c] and keep every sum in memory
     for (int p = c * chunk; p < std::min(n, (c + 1) * chunk); ++p) {
       const Vec<Dim>& x = particles.position[p];
@@ -107,7 +118,7 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
         s.dissipation += J * V0 * viscous_dissipation_rate(particles.velocity_gradient[p], in.viscosity);
     }
     partials[c] = s;
-  }
+  });
   StateMeasures out;
   out.min_J = std::numeric_limits<double>::infinity();
   out.max_J = -std::numeric_limits<double>::infinity();

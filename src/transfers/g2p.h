@@ -10,6 +10,7 @@
 //   deformation  L_p = sum_i v_i (grad w_ip)^T from a velocity field the scheme names, then
 //                J: J <- J (1 + dt tr L)   (the linear form, so that J <= 0 shows up rather than hiding)
 //                F: F <- (I + dt L) F;  F_exp2: F <- (I + A + A^2/2) F, A = dt L  (J stays positive)
+#include <span>
 #include <vector>
 
 #include "kernels/stencil.h"
@@ -33,6 +34,7 @@ struct G2PFields {
   double flip_weight = 1.0;                            // a of the FLIP family
   std::vector<Mat<Dim>>* velocity_gradient = nullptr;  // where L_p goes, if anywhere (viscosity, probes)
   std::vector<Mat<Dim>>* observed_F = nullptr;         // F for probes, J schemes: F <- (I + dt L) F
+  std::span<const std::ptrdiff_t> particle_bounds;     // the threads' shares (ParticleBins), or equal ones
 };
 
 namespace detail {
@@ -132,7 +134,7 @@ void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt
   const double inv_h = 1.0 / grid.h;
   for_each_stencil_in_order(
       kernel, particles.position, grid.h, grid.cells, static_cast<std::ptrdiff_t>(particles.size()),
-      [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
+      fields.particle_bounds, [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
         const int base = grid.index(stencil.base);
         G2PSums<Dim> sums;
         if constexpr (Dim == 2)
@@ -195,10 +197,11 @@ void g2p(const Kernel& kernel, const G2PFields<Dim>& fields, double dt, const Gr
 // Interpolates a nodal field (scalars or vectors) to the particles: q_p = sum_i w_ip s_i.
 template <int Dim, class Kernel, class T>
 void g2p_interpolate(const Kernel& kernel, const std::vector<T>& nodal, const Grid<Dim>& grid,
-                     const Particles<Dim>& particles, std::vector<T>& q) {
+                     const Particles<Dim>& particles, std::span<const std::ptrdiff_t> particle_bounds,
+                     std::vector<T>& q) {
   for_each_stencil_in_order(
       kernel, particles.position, grid.h, grid.cells, static_cast<std::ptrdiff_t>(particles.size()),
-      [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
+      particle_bounds, [&](std::ptrdiff_t p, const Stencil<Dim, Kernel>& stencil) {
         const int base = grid.index(stencil.base);
         T sum = zero_of<T>();
         stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {

@@ -1,0 +1,72 @@
+#pragma once
+// Parallel passes over independent work items (particles, chunks of particles, tiles of one colour): each
+// thread owns a contiguous share and works through it front to back, and a thread done with its own share
+// takes the items its partners have not started yet. Owning a share keeps each item on the core that
+// touched it in the last pass (the step's passes split alike); taking what is left stops a barrier from
+// waiting on a core that the machine slowed down for a moment (a shared host's cores are not equally fast
+// from one millisecond to the next). Which thread does an item never changes what the item does, so the
+// results are the same for any thread count.
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace ks {
+
+class Shares {
+ public:
+  // `bounds`: share s holds items bounds[s] .. bounds[s + 1] - 1, one share per thread of the region.
+  explicit Shares(std::vector<std::ptrdiff_t> bounds)
+      : bounds_(std::move(bounds)), next_(std::make_unique<Cursor[]>(bounds_.size() - 1)) {
+    for (std::size_t s = 0; s + 1 < bounds_.size(); ++s)
+      next_[s].item.store(bounds_[s], std::memory_order_relaxed);
+  }
+  // Equal shares of n items for the threads of the next parallel region.
+  static Shares even(std::ptrdiff_t n) {
+    const int threads = omp_get_max_threads();
+    std::vector<std::ptrdiff_t> bounds(threads + 1);
+    for (int t = 0; t <= threads; ++t) bounds[t] = n * t / threads;
+    return Shares(std::move(bounds));
+  }
+  // The shares `bounds` gives (ParticleBins::particle_bounds(): the step's partition) when they cover the
+  // n items, else equal ones.
+  static Shares of(std::ptrdiff_t n, std::span<const std::ptrdiff_t> bounds) {
+    if (bounds.size() < 2 || bounds.front() != 0 || bounds.back() != n) return even(n);
+    return Shares(std::vector<std::ptrdiff_t>(bounds.begin(), bounds.end()));
+  }
+
+  int count() const { return static_cast<int>(bounds_.size()) - 1; }
+  std::ptrdiff_t bound(int share) const { return bounds_[share]; }
+
+  // Called by every thread of a parallel region: f(begin, end) on runs of at most `grain` items of its own
+  // share, then on runs the other shares have left. Every item is handed out exactly once, whatever the
+  // team's size.
+  template <class F>
+  void run(std::ptrdiff_t grain, F&& f) {
+    const int shares = count(), thread = omp_get_thread_num();
+    for (int k = 0; k < shares; ++k) {  // from its own share on
+      const int s = (thread + k) % shares;
+      Cursor& cursor = next_[s];
+      const std::ptrdiff_t end = bounds_[s + 1];
+      // A relaxed look first: a finished share is skipped without writing to its cache line.
+      while (cursor.item.load(std::memory_order_relaxed) < end) {
+        const std::ptrdiff_t begin = cursor.item.fetch_add(grain, std::memory_order_relaxed);
+        if (begin >= end) break;
+        f(begin, std::min(begin + grain, end));
+      }
+    }
+  }
+
+ private:
+  struct alignas(64) Cursor {  // a cache line each: the owner's claims do not bounce the partner's line
+    std::atomic<std::ptrdiff_t> item{0};
+  };
+  std::vector<std::ptrdiff_t> bounds_;
+  std::unique_ptr<Cursor[]> next_;
+};
+
+}  // namespace ks

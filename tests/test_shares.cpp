@@ -1,0 +1,184 @@
+// The parallel work split: Shares hands out every item exactly once whatever the team's size, the bins'
+// sort and partition stay right as the particles move between builds, and the walls' fold and mirror of
+// several fields in one pass give the bits of one field at a time.
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <catch2/catch.hpp>
+#include <numeric>
+#include <random>
+#include <vector>
+
+#include "boundary/symmetry_planes.h"
+#include "core/shares.h"
+#include "stepper/particle_bins.h"
+
+namespace {
+
+// Sets the thread count for a test and restores it.
+class Threads {
+ public:
+  explicit Threads(int threads) : previous_(omp_get_max_threads()) { omp_set_num_threads(threads); }
+  ~Threads() { omp_set_num_threads(previous_); }
+  Threads(const Threads&) = delete;
+  Threads& operator=(const Threads&) = delete;
+
+ private:
+  int previous_;
+};
+
+// How many times a team of `team` threads hands out each of the items the bounds cover.
+std::vector<int> times_handed_out(const std::vector<std::ptrdiff_t>& bounds, int team, std::ptrdiff_t grain) {
+  ks::Shares shares(bounds);
+  std::vector<std::atomic<int>> times(bounds.back());
+#pragma omp parallel num_threads(team)
+  shares.run(grain, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+    for (std::ptrdiff_t i = begin; i < end; ++i) times[i].fetch_add(1);
+  });
+  return {times.begin(), times.end()};
+}
+
+ks::Grid<2> domain() {
+  return ks::Grid<2>(0.01, ks::IVec<2>(40, 60));
+}
+
+std::vector<ks::Vec<2>> random_positions(std::mt19937_64& rng, int count, const ks::Vec<2>& lo,
+                                         const ks::Vec<2>& hi) {
+  std::vector<ks::Vec<2>> positions(count);
+  for (ks::Vec<2>& x : positions)
+    for (int d = 0; d < 2; ++d) x[d] = std::uniform_real_distribution<double>(lo[d], hi[d])(rng);
+  return positions;
+}
+
+int tile_of(const ks::Vec<2>& x, const ks::Grid<2>& grid) {
+  const int tiles_x = (grid.cells[0] + 3) / 4;
+  int tile = 0, stride = 1;
+  for (int d = 0; d < 2; ++d) {
+    const int cell = std::clamp(static_cast<int>(std::floor(x[d] / grid.h)), 0, grid.cells[d] - 1);
+    tile += cell / 4 * stride;
+    stride *= tiles_x;
+  }
+  return tile;
+}
+
+// The bins after a build, against a stable sort by tile and the partition's promises.
+void check_bins(const ks::ParticleBins<2>& bins, const std::vector<ks::Vec<2>>& positions,
+                const ks::Grid<2>& grid, int threads) {
+  const std::size_t n = positions.size();
+  std::vector<std::uint32_t> expected(n);
+  std::iota(expected.begin(), expected.end(), 0u);
+  std::stable_sort(expected.begin(), expected.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return tile_of(positions[a], grid) < tile_of(positions[b], grid);
+  });
+  CHECK(bins.order() == expected);
+
+  // Shares: one per thread, from 0 to n, each starting where a tile starts, within a tile of equal parts.
+  const auto bounds = bins.particle_bounds();
+  REQUIRE(bounds.size() == static_cast<std::size_t>(threads) + 1);
+  CHECK(bounds.front() == 0);
+  CHECK(bounds.back() == static_cast<std::ptrdiff_t>(n));
+  for (int k = 1; k < threads; ++k) {
+    INFO("share " << k);
+    CHECK(bounds[k] >= bounds[k - 1]);
+    // Share k starts at the first tile that starts at or after the k-th equal part.
+    const std::ptrdiff_t b = bounds[k], target = static_cast<std::ptrdiff_t>(n) * k / threads;
+    CHECK(b >= target);
+    if (b > 0 && b < static_cast<std::ptrdiff_t>(n))
+      CHECK(tile_of(positions[expected[b]], grid) != tile_of(positions[expected[b - 1]], grid));
+    if (b > target)
+      CHECK(tile_of(positions[expected[target]], grid) == tile_of(positions[expected[b - 1]], grid));
+  }
+
+  // Every particle once through the coloured tiles, every touched node once through the node pass.
+  std::vector<std::atomic<int>> particle_visits(n);
+  bins.for_each_tile_colored([&](const std::uint32_t* particles, std::ptrdiff_t count) {
+    for (std::ptrdiff_t k = 0; k < count; ++k) particle_visits[particles[k]].fetch_add(1);
+  });
+  for (std::size_t p = 0; p < n; ++p) CHECK(particle_visits[p].load() == 1);
+  std::vector<std::atomic<int>> node_visits(grid.node_count());
+  bins.for_each_active_node(grid, [&](int i) { node_visits[i].fetch_add(1); });
+  for (const ks::Vec<2>& x : positions) {
+    // A particle in cell c touches nodes c - 1 .. c + 2 with every kernel: all visited, once.
+    const ks::IVec<2> cell = (x / grid.h).array().floor().cast<int>().matrix();
+    for (int b = -1; b <= 2; ++b)
+      for (int a = -1; a <= 2; ++a) CHECK(node_visits[grid.index(cell + ks::IVec<2>(a, b))].load() == 1);
+  }
+  for (std::size_t i = 0; i < grid.node_count(); ++i) CHECK(node_visits[i].load() <= 1);
+}
+
+}  // namespace
+
+TEST_CASE("Shares hands out every item exactly once, whatever the team and the grain", "[shares]") {
+  const std::vector<std::vector<std::ptrdiff_t>> plans = {{0, 1000},    {0, 500, 1000},  {0, 10, 990, 1000},
+                                                          {0, 0, 1000}, {0, 1000, 1000}, {0, 0, 0}};
+  for (const auto& bounds : plans)
+    for (int team = 1; team <= 4; ++team)
+      for (const std::ptrdiff_t grain : {1, 7, 128, 5000}) {
+        INFO("shares " << bounds.size() - 1 << " up to " << bounds.back() << ", team " << team << ", grain "
+                       << grain);
+        const std::vector<int> times = times_handed_out(bounds, team, grain);
+        CHECK(std::all_of(times.begin(), times.end(), [](int t) { return t == 1; }));
+      }
+}
+
+TEST_CASE("Shares::of takes the bounds that cover the items and equal shares otherwise", "[shares]") {
+  const Threads two(2);
+  const std::vector<std::ptrdiff_t> bounds = {0, 30, 100};
+  const ks::Shares taken = ks::Shares::of(100, bounds);
+  CHECK(taken.count() == 2);
+  CHECK(taken.bound(1) == 30);
+  const ks::Shares even = ks::Shares::of(120, bounds);  // bounds for another count
+  CHECK(even.count() == 2);
+  CHECK(even.bound(1) == 60);
+  CHECK(ks::Shares::of(100, {}).bound(1) == 50);
+}
+
+TEST_CASE("The bins sort by tile and split the work right as the particles move between builds", "[shares]") {
+  const ks::Grid<2> grid = domain();
+  std::mt19937_64 rng(42);
+  for (const int threads : {1, 2, 3}) {
+    INFO(threads << " threads");
+    const Threads team(threads);
+    ks::ParticleBins<2> bins(grid);
+    // Low in the box, then high (the tiles counted last time are all empty now), then spread over all
+    // of it, then low again: the tile offsets outside each build's range must still be right.
+    const std::vector<std::pair<ks::Vec<2>, ks::Vec<2>>> regions = {{{0.0, 0.0}, {0.4, 0.1}},
+                                                                    {{0.1, 0.45}, {0.3, 0.6}},
+                                                                    {{0.0, 0.0}, {0.4, 0.6}},
+                                                                    {{0.0, 0.0}, {0.2, 0.05}}};
+    for (const auto& [lo, hi] : regions) {
+      INFO("particles in (" << lo.transpose() << ") .. (" << hi.transpose() << ")");
+      const std::vector<ks::Vec<2>> positions = random_positions(rng, 3000, lo, hi);
+      bins.build(positions, grid);
+      check_bins(bins, positions, grid, threads);
+    }
+  }
+}
+
+TEST_CASE("Folding and mirroring several fields in one pass gives the bits of one field at a time",
+          "[shares]") {
+  const Threads two(2);
+  ks::Grid<2> grid = domain();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> value(-1.0, 1.0);
+  for (std::size_t i = 0; i < grid.node_count(); ++i) {
+    grid.mass[i] = value(rng) + 1.0;
+    grid.momentum[i] = ks::Vec<2>(value(rng), value(rng));
+    grid.force[i] = ks::Vec<2>(value(rng), value(rng));
+  }
+  ks::Grid<2> one_by_one = grid;
+  ks::fold_into_domain(grid, grid.all_nodes(), grid.mass, grid.momentum, grid.force);
+  ks::fold_into_domain(one_by_one, one_by_one.mass);
+  ks::fold_into_domain(one_by_one, one_by_one.momentum);
+  ks::fold_into_domain(one_by_one, one_by_one.force);
+  CHECK(grid.mass == one_by_one.mass);
+  CHECK(grid.momentum == one_by_one.momentum);
+  CHECK(grid.force == one_by_one.force);
+
+  ks::mirror_into_ghosts(grid, grid.all_nodes(), grid.momentum, grid.force);
+  ks::mirror_into_ghosts(one_by_one, one_by_one.momentum);
+  ks::mirror_into_ghosts(one_by_one, one_by_one.force);
+  CHECK(grid.momentum == one_by_one.momentum);
+  CHECK(grid.force == one_by_one.force);
+}
