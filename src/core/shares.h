@@ -25,18 +25,18 @@ class Shares {
     for (std::size_t s = 0; s + 1 < bounds_.size(); ++s)
       next_[s].item.store(bounds_[s], std::memory_order_relaxed);
   }
-  // Equal shares of n items for the threads of the next parallel region.
-  static Shares even(std::ptrdiff_t n) {
-    const int threads = omp_get_max_threads();
-    std::vector<std::ptrdiff_t> bounds(threads + 1);
-    for (int t = 0; t <= threads; ++t) bounds[t] = n * t / threads;
-    return Shares(std::move(bounds));
-  }
   // The shares `bounds` gives (ParticleBins::particle_bounds(): the step's partition) when they cover the
-  // n items, else equal ones.
+  // n items, else equal ones for the threads of the next parallel region.
+  static std::vector<std::ptrdiff_t> bounds_of(std::ptrdiff_t n, std::span<const std::ptrdiff_t> bounds) {
+    if (bounds.size() >= 2 && bounds.front() == 0 && bounds.back() == n)
+      return {bounds.begin(), bounds.end()};
+    const int threads = omp_get_max_threads();
+    std::vector<std::ptrdiff_t> even(threads + 1);
+    for (int t = 0; t <= threads; ++t) even[t] = n * t / threads;
+    return even;
+  }
   static Shares of(std::ptrdiff_t n, std::span<const std::ptrdiff_t> bounds) {
-    if (bounds.size() < 2 || bounds.front() != 0 || bounds.back() != n) return even(n);
-    return Shares(std::vector<std::ptrdiff_t>(bounds.begin(), bounds.end()));
+    return Shares(bounds_of(n, bounds));
   }
 
   int count() const { return static_cast<int>(bounds_.size()) - 1; }

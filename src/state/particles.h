@@ -10,6 +10,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "core/gather.h"
 #include "core/types.h"
 
 namespace ks {
@@ -48,15 +49,10 @@ struct Particles {
       rounds = std::max(rounds, list.size());
       if (!list.empty()) scratch_for(list).resize(order.size());
     });
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
 #pragma omp parallel
     for (std::size_t round = 0; round < rounds; ++round) {
       for_each_type(arrays, [&](const auto& list) {
-        if (round >= list.size()) return;
-        const auto& from = *list[round];
-        auto& into = scratch_for(list);
-#pragma omp for schedule(static) nowait
-        for (std::ptrdiff_t k = 0; k < n; ++k) into[k] = from[order[k]];
+        if (round < list.size()) gather_share(*list[round], order, scratch_for(list));
       });
 #pragma omp barrier
 #pragma omp single

@@ -66,10 +66,9 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
   const bool bulk_viscous = has_L && in.bulk_alpha_h > 0.0;
   if (volume_stress) volume_stress->resize(particles.size());
   // The threads' shares of the chunks: those of the particles, to the nearest chunk.
-  const Shares particle_shares = Shares::of(n, particle_bounds);
-  std::vector<std::ptrdiff_t> chunk_bounds(particle_shares.count() + 1);
-  for (int k = 0; k <= particle_shares.count(); ++k)
-    chunk_bounds[k] = std::min<std::ptrdiff_t>(chunks, (particle_shares.bound(k) + chunk / 2) / chunk);
+  std::vector<std::ptrdiff_t> chunk_bounds = Shares::bounds_of(n, particle_bounds);
+  for (std::ptrdiff_t& bound : chunk_bounds)
+    bound = std::min<std::ptrdiff_t>(chunks, (bound + chunk / 2) / chunk);
   chunk_bounds.back() = chunks;
   Shares shares(std::move(chunk_bounds));
 #pragma omp parallel
