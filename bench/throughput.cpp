@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "bench_options.h"
-#include "core_latency.h"
+#include "core/cross_core.h"
 #include "plain_loop.h"
 #include "scene/scene.h"
 #include "stepper/simulation.h"
@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
       one.push_back(first);
       if (!options.one_thread) {
         two.push_back(second), speedup.push_back(second / first);
-        round_trips.push_back(ks_bench::core_round_trip_ns());
+        round_trips.push_back(ks::team_round_trip_ns(20000, 1.0));
       }
       if (!is_default) continue;
       yard_one.push_back(ks_bench::plain_loop_window(yardstick, 1, steps));
@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
   if (!round_trips.empty()) {
     const auto [low, high] = std::minmax_element(round_trips.begin(), round_trips.end());
     fmt::print(
-        "cross-core round trip between the two threads (bench/core_latency.h), after each window pair: "
+        "cross-core round trip between the two threads (core/cross_core.h), after each window pair: "
         "median {:.0f} ns ({:.0f}..{:.0f})\n",
         ks_bench::median(round_trips), *low, *high);
   }

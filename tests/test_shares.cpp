@@ -1,6 +1,7 @@
-// The parallel work split: Shares hands out every item exactly once whatever the team's size, the bins'
-// sort and partition stay right as the particles move between builds, and the walls' fold and mirror of
-// several fields in one pass give the bits of one field at a time.
+// The parallel work split: Shares hands out every item exactly once whatever the team's size and takes
+// from a partner as the cores' distance says, the cross-core round trip is measured, the bins' sort and
+// partition stay right as the particles move between builds, and the walls' fold and mirror of several
+// fields in one pass give the bits of one field at a time.
 #include <omp.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "boundary/symmetry_planes.h"
+#include "core/cross_core.h"
 #include "core/shares.h"
 #include "stepper/particle_bins.h"
 
@@ -121,6 +123,61 @@ TEST_CASE("Shares hands out every item exactly once, whatever the team and the g
         const std::vector<int> times = times_handed_out(bounds, team, grain);
         CHECK(std::all_of(times.begin(), times.end(), [](int t) { return t == 1; }));
       }
+}
+
+// Items 0..199 in two shares, thread 1 held back until thread 0 is done: which thread worked each item.
+std::vector<int> worked_by_with_thread_1_late(std::ptrdiff_t grain) {
+  ks::Shares shares({0, 100, 200});
+  std::vector<int> worked_by(200, -1);
+  std::atomic<bool> first_done{false};
+  int team = 0;
+#pragma omp parallel num_threads(2)
+  {
+    const int thread = omp_get_thread_num();
+#pragma omp single
+    team = omp_get_num_threads();
+    if (thread == 1)
+      while (!first_done.load()) {
+      }
+    shares.run(grain, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+      for (std::ptrdiff_t i = begin; i < end; ++i) worked_by[i] = thread;
+    });
+    if (thread == 0) first_done.store(true);
+  }
+  REQUIRE(team == 2);
+  return worked_by;
+}
+
+TEST_CASE("A thread done with its share takes all a partner left when the cores are near, half when far",
+          "[shares]") {
+  const bool verdict = ks::cross_core_is_cheap.load();
+  for (const bool near : {true, false}) {
+    INFO((near ? "near" : "far") << " cores");
+    ks::cross_core_is_cheap.store(near);
+    const std::vector<int> worked_by = worked_by_with_thread_1_late(10);
+    const int taken_up_to = near ? 200 : 150;  // far: share 1's first half, the rest left to its owner
+    for (int i = 0; i < 200; ++i) {
+      INFO("item " << i);
+      CHECK(worked_by[i] == (i < taken_up_to ? 0 : 1));
+    }
+  }
+  ks::cross_core_is_cheap.store(verdict);
+}
+
+TEST_CASE("The cross-core round trip is measured between the two threads, and given up on a late partner",
+          "[shares]") {
+  // How long is the machine's to say (~70-550 ns here; milliseconds while another process holds the
+  // cores), but two threads took part.
+  CHECK(ks::team_round_trip_ns(200, 1.0) > 0.0);
+  // No time to wait: given up at the first serve (no line returns within a nanosecond), and the partner
+  // is let go instead of waiting for a serve that never comes.
+  CHECK(std::isinf(ks::team_round_trip_ns(200, 0.0)));
+  // Inside a parallel region the team is of one (no nested parallelism): nothing to measure.
+  double nested = -1.0;
+#pragma omp parallel num_threads(2)
+#pragma omp single
+  nested = ks::team_round_trip_ns(200, 1.0);
+  CHECK(nested == 0.0);
 }
 
 TEST_CASE("Shares::of takes the bounds that cover the items and equal shares otherwise", "[shares]") {

@@ -1,11 +1,19 @@
 #pragma once
 // Parallel passes over independent work items (particles, chunks of particles, tiles of one colour): each
-// thread owns a contiguous share and works through it front to back, and a thread done with its own share
-// takes the items its partners have not started yet. Owning a share keeps each item on the core that
-// touched it in the last pass (the step's passes split alike); taking what is left stops a barrier from
-// waiting on a core that the machine slowed down for a moment (a shared host's cores are not equally fast
-// from one millisecond to the next). Which thread does an item never changes what the item does, so the
-// results are the same for any thread count.
+// thread owns a contiguous share and works through it front to back; a thread done with its own share then
+// takes items its partners have not started. Owning a share keeps each item on the core that touched it in
+// the last pass (the step's passes split alike). A taken item is worked out of the partner's cache and
+// handed back to it in the next pass: cheap when the cores share a cache, dear when they sit far apart
+// (core/cross_core.h). So a thread takes all of a partner's leftovers while the cores are near, and when
+// they are far only helps a partner that still has more than half of its share to go (one the host has
+// slowed to less than half the speed). Two-thread speedup medians on the reference case (200-step windows
+// interleaved in one process; taking all leftovers / only from a partner that far behind / never):
+// - far (round trip ~470 ns): 1.30 / 1.47 / 1.52 (75 windows), 1.31 / 1.50 / 1.54 (60); one slow hour
+//   (one thread 870 instead of 780 us a step): 1.25 / 1.19 / - (60);
+// - near (~150 ns): 1.48 / 1.26 / 1.25 with the host loading us (63 windows), 1.79 / 1.80 / 1.76 quiet (59,
+//   the middle one taking from a partner with an eighth to go).
+// Which thread does an item never changes what the item does, so the results are the same for any thread
+// count.
 #include <omp.h>
 
 #include <algorithm>
@@ -14,6 +22,8 @@
 #include <memory>
 #include <span>
 #include <vector>
+
+#include "core/cross_core.h"
 
 namespace ks {
 
@@ -43,17 +53,22 @@ class Shares {
   std::ptrdiff_t bound(int share) const { return bounds_[share]; }
 
   // Called by every thread of a parallel region: f(begin, end) on runs of at most `grain` items of its own
-  // share, then on runs the other shares have left. Every item is handed out exactly once, whatever the
-  // team's size.
+  // share, then on runs of the other shares: all that is left of them while the cores are near, and when
+  // they are far, of a partner's share until half of it is left to the owner (and all of a share that no
+  // thread of the team owns). Every item is handed out exactly once, whatever the team's size:
+  // an owner always works its own share to the end.
   template <class F>
   void run(std::ptrdiff_t grain, F&& f) {
-    const int shares = count(), thread = omp_get_thread_num();
+    const int shares = count(), thread = omp_get_thread_num(), team = omp_get_num_threads();
+    const bool take_all = cross_core_is_cheap.load(std::memory_order_relaxed);
     for (int k = 0; k < shares; ++k) {  // from its own share on
       const int s = (thread + k) % shares;
       Cursor& cursor = next_[s];
       const std::ptrdiff_t end = bounds_[s + 1];
-      // A relaxed look first: a finished share is skipped without writing to its cache line.
-      while (cursor.item.load(std::memory_order_relaxed) < end) {
+      const bool only_help = k > 0 && s < team && !take_all;  // a partner's share, cores far apart
+      const std::ptrdiff_t take_below = only_help ? end - (end - bounds_[s]) / 2 : end;
+      // A relaxed look first: a share with nothing to take is skipped without writing to its cache line.
+      while (cursor.item.load(std::memory_order_relaxed) < take_below) {
         const std::ptrdiff_t begin = cursor.item.fetch_add(grain, std::memory_order_relaxed);
         if (begin >= end) break;
         f(begin, std::min(begin + grain, end));

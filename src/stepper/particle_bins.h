@@ -8,7 +8,7 @@
 // and the step's partition of the work among the threads: share k is a run of particle tiles holding an
 // equal part of the particles, with their positions in the array (the arrays are in tile order) and the
 // node tiles about them. Every pass of the step splits by it, so a thread finds its particles and nodes
-// in its own core's cache from pass to pass (core/shares.h); what a slowed thread leaves, the other takes.
+// in its own core's cache from pass to pass (core/shares.h); a thread slowed by the host gets help.
 #include <omp.h>
 
 #include <algorithm>

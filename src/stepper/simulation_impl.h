@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "boundary/symmetry_planes.h"
+#include "core/cross_core.h"
 #include "core/errors.h"
 #include "core/state_hash.h"
 #include "stepper/simulation.h"
@@ -304,6 +305,10 @@ double Simulation<Dim>::time_step_for_next() const {
 
 template <int Dim>
 void Simulation<Dim>::step() {
+  // Where the host has put the cores decides how the threads share work (core/shares.h). It moves them
+  // every few minutes; a look costs ~30 us, about 1e-4 of the steps between looks.
+  constexpr std::int64_t steps_between_core_looks = 1024;
+  if (clock_.step % steps_between_core_looks == 0) refresh_cross_core_verdict();
   const double dt = time_step_for_next();
   step_dt_ = dt;
   cut_for_end_time_ = dt != regular_time_step();
