@@ -172,12 +172,19 @@ TEST_CASE("The cross-core round trip is measured between the two threads, and gi
   // No time to wait: given up at the first serve (no line returns within a nanosecond), and the partner
   // is let go instead of waiting for a serve that never comes.
   CHECK(std::isinf(ks::team_round_trip_ns(200, 0.0)));
-  // Inside a parallel region the team is of one (no nested parallelism): nothing to measure.
+  // Inside a parallel region the team is of one (no nested parallelism): nothing to measure, and the
+  // verdict stays as it was.
   double nested = -1.0;
+  const bool verdict = ks::cross_core_is_cheap.load();
+  for (const bool cheap : {true, false}) {
+    ks::cross_core_is_cheap.store(cheap);
 #pragma omp parallel num_threads(2)
 #pragma omp single
-  nested = ks::team_round_trip_ns(200, 1.0);
-  CHECK(nested == 0.0);
+    nested = ks::refresh_cross_core_verdict();
+    CHECK(nested == 0.0);
+    CHECK(ks::cross_core_is_cheap.load() == cheap);  // a team of one has no say
+  }
+  ks::cross_core_is_cheap.store(verdict);
 }
 
 TEST_CASE("Shares::of takes the bounds that cover the items and equal shares otherwise", "[shares]") {

@@ -64,13 +64,14 @@ inline double team_round_trip_ns(int rounds, double give_up_seconds) {
   return ns;
 }
 
-// Measures the round trip and sets cross_core_is_cheap from it; a team of one leaves it as it is. The
-// better of two tries of 32 rounds, each given up after 200 us: the first often finds the partner's vCPU
-// just woken and slow (seen after an idle pause: 200 us lost, then 70 ns rounds). Returns the round trip.
+// Measures the round trip and sets cross_core_is_cheap from it; a team of one (one thread, or a call
+// from inside a parallel region) leaves it as it is. The better of two tries of 32 rounds, each given up
+// after 200 us: the first often finds the partner's vCPU just woken and slow (seen after an idle pause:
+// 200 us lost, then 70 ns rounds). Returns the round trip.
 inline double refresh_cross_core_verdict() {
   if (omp_get_max_threads() < 2) return 0.0;
   const double ns = std::min(team_round_trip_ns(32, 200e-6), team_round_trip_ns(32, 200e-6));
-  cross_core_is_cheap.store(ns < far_apart_round_trip_ns, std::memory_order_relaxed);
+  if (ns > 0.0) cross_core_is_cheap.store(ns < far_apart_round_trip_ns, std::memory_order_relaxed);
   return ns;
 }
 
