@@ -110,21 +110,6 @@ void check_bins(const ks::ParticleBins<2>& bins, const std::vector<ks::Vec<2>>& 
   for (std::size_t i = 0; i < grid.node_count(); ++i) CHECK(node_visits[i].load() <= 1);
 }
 
-}  // namespace
-
-TEST_CASE("Shares hands out every item exactly once, whatever the team and the grain", "[shares]") {
-  const std::vector<std::vector<std::ptrdiff_t>> plans = {{0, 1000},    {0, 500, 1000},  {0, 10, 990, 1000},
-                                                          {0, 0, 1000}, {0, 1000, 1000}, {0, 0, 0}};
-  for (const auto& bounds : plans)
-    for (int team = 1; team <= 4; ++team)
-      for (const std::ptrdiff_t grain : {1, 7, 128, 5000}) {
-        INFO("shares " << bounds.size() - 1 << " up to " << bounds.back() << ", team " << team << ", grain "
-                       << grain);
-        const std::vector<int> times = times_handed_out(bounds, team, grain);
-        CHECK(std::all_of(times.begin(), times.end(), [](int t) { return t == 1; }));
-      }
-}
-
 // Items 0..199 in two shares, thread 1 held back until thread 0 is done: which thread worked each item.
 std::vector<int> worked_by_with_thread_1_late(std::ptrdiff_t grain) {
   ks::Shares shares({0, 100, 200});
@@ -146,6 +131,21 @@ std::vector<int> worked_by_with_thread_1_late(std::ptrdiff_t grain) {
   }
   REQUIRE(team == 2);
   return worked_by;
+}
+
+}  // namespace
+
+TEST_CASE("Shares hands out every item exactly once, whatever the team and the grain", "[shares]") {
+  const std::vector<std::vector<std::ptrdiff_t>> plans = {{0, 1000},    {0, 500, 1000},  {0, 10, 990, 1000},
+                                                          {0, 0, 1000}, {0, 1000, 1000}, {0, 0, 0}};
+  for (const auto& bounds : plans)
+    for (int team = 1; team <= 4; ++team)
+      for (const std::ptrdiff_t grain : {1, 7, 128, 5000}) {
+        INFO("shares " << bounds.size() - 1 << " up to " << bounds.back() << ", team " << team << ", grain "
+                       << grain);
+        const std::vector<int> times = times_handed_out(bounds, team, grain);
+        CHECK(std::all_of(times.begin(), times.end(), [](int t) { return t == 1; }));
+      }
 }
 
 TEST_CASE("A thread done with its share takes all a partner left when the cores are near, half when far",
