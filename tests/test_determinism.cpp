@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "core/state_hash.h"
 #include "scene/scene.h"
 #include "stepper/simulation.h"
 #include "support.h"
@@ -76,12 +78,63 @@ void require_identical(const std::string& what, const std::vector<std::uint64_t>
   CHECK(first_difference(a, b) == -1);
 }
 
+// 1 300 particles (three hash blocks, the last one short) with distinct values in every array.
+ks::Particles<2> hash_test_particles() {
+  ks::Particles<2> particles;
+  for (int p = 0; p < 1300; ++p) {
+    particles.position.emplace_back(0.001 * p, 0.002 * p + 0.5);
+    particles.velocity.emplace_back(std::sin(p), std::cos(p));
+    particles.mass.push_back(1.0 + 1e-3 * p);
+    particles.reference_volume.push_back(2.0 + 1e-4 * p);
+    particles.J.push_back(1.0 - 1e-5 * p);
+    particles.id.push_back(static_cast<std::uint32_t>(p));
+  }
+  return particles;
+}
+
+std::uint64_t hash_on(int threads, const ks::Particles<2>& particles, const ks::Clock& clock) {
+  ThreadCount team(threads);
+  REQUIRE(granted_team_size() == threads);
+  return ks::hash_state(particles, clock);
+}
+
 struct Variant {
   std::string name;
   std::vector<std::string> overrides;  // --set assignments on top of cases/dam_break.json
 };
 
 }  // namespace
+
+TEST_CASE("the state hash sees every byte of every array and the clock, whatever the team", "[determinism]") {
+  const ks::Particles<2> particles = hash_test_particles();
+  const ks::Clock clock{0.25, 1234, 1e-4};
+  const std::uint64_t reference = hash_on(1, particles, clock);
+  CHECK(hash_on(2, particles, clock) == reference);
+  // The definition itself (blocks of 512 particles, then the digests and the clock) is pinned: recorded
+  // runs and checkpoints are checked against it.
+  CHECK(ks::hash_hex(reference) == "97df927d62d5a92f");
+  const auto changed = [&](auto&& change) {
+    ks::Particles<2> copy = particles;
+    ks::Clock clock_copy = clock;
+    change(copy, clock_copy);
+    return hash_on(2, copy, clock_copy) != reference;
+  };
+  using P = ks::Particles<2>&;
+  using C = ks::Clock&;
+  // One value in each array, in each block (first, last and the short last one) and the clock's fields.
+  CHECK(changed([](P p, C) { p.position[0].x() += 1e-9; }));
+  CHECK(changed([](P p, C) { p.velocity[511].y() += 1e-9; }));
+  CHECK(changed([](P p, C) { p.mass[512] += 1e-9; }));
+  CHECK(changed([](P p, C) { p.reference_volume[1023] += 1e-9; }));
+  CHECK(changed([](P p, C) { p.J[1299] += 1e-9; }));
+  CHECK(changed([](P p, C) { p.id[1024] += 1; }));
+  CHECK(changed([](P p, C) { std::swap(p.mass[0], p.mass[1299]); }));  // the order counts
+  CHECK(changed([](P, C c) { c.time += 1e-12; }));
+  CHECK(changed([](P, C c) { c.step += 1; }));
+  CHECK(changed([](P, C c) { c.last_dt *= 2.0; }));
+  // An array the scene did not need is not there; once allocated, it counts.
+  CHECK(changed([](P p, C) { p.affine.assign(p.size(), ks::Mat<2>::Zero()); }));
+}
 
 TEST_CASE("the dam break is bit-identical at every step on 1 and 2 threads, and from run to run",
           "[determinism]") {

@@ -24,6 +24,10 @@ std::uint64_t StateHasher::digest() const {
   return XXH3_64bits_digest(static_cast<const XXH3_state_t*>(state_));
 }
 
+std::uint64_t hash_bytes(const void* data, std::size_t bytes) {
+  return XXH3_64bits(data, bytes);
+}
+
 std::string hash_hex(std::uint64_t hash) {
   return fmt::format("{:016x}", hash);
 }
