@@ -95,16 +95,29 @@ class EnergyProbe final : public Probe<Dim> {
   // sum 1/2 m_i |v_i|^2 over the nodes the particles touched this step (the others hold no mass), each
   // node by the domain's share of it: a wall node holds its own mirror image too (boundary/symmetry_planes.h:
   // its mass doubles), so half of it is the domain's, a quarter of a corner node.
-  static double grid_kinetic_energy(const Simulation<Dim>& sim, const std::vector<Vec<Dim>>& velocity) {
+  // Rows of nodes (slabs across the last axis) in parallel, combined in row order: the same value for any
+  // thread count (twice a step, serial it took ~3 % of a two-thread run).
+  double grid_kinetic_energy(const Simulation<Dim>& sim, const std::vector<Vec<Dim>>& velocity) {
     const Grid<Dim>& grid = sim.grid();
+    const NodeRange<Dim>& active = sim.active_nodes();
+    const int first_row = std::max(active.lo[Dim - 1], 0),
+              last_row = std::min(active.hi[Dim - 1], grid.cells[Dim - 1]);
+    row_sums_.assign(std::max(0, last_row - first_row + 1), 0.0);
+#pragma omp parallel for schedule(static)
+    for (std::size_t r = 0; r < row_sums_.size(); ++r) {
+      NodeRange<Dim> slab = active;
+      slab.lo[Dim - 1] = slab.hi[Dim - 1] = first_row + static_cast<int>(r);
+      double& energy = row_sums_[r];
+      for_each_physical_node(slab, grid.cells, [&](const IVec<Dim>& node) {
+        double share = 1.0;
+        for (int d = 0; d < Dim; ++d)
+          if (node[d] == 0 || node[d] == grid.cells[d]) share *= 0.5;
+        const int i = grid.index(node);
+        energy += 0.5 * share * grid.mass[i] * velocity[i].squaredNorm();
+      });
+    }
     double energy = 0.0;
-    for_each_physical_node(sim.active_nodes(), grid.cells, [&](const IVec<Dim>& node) {
-      double share = 1.0;
-      for (int d = 0; d < Dim; ++d)
-        if (node[d] == 0 || node[d] == grid.cells[d]) share *= 0.5;
-      const int i = grid.index(node);
-      energy += 0.5 * share * grid.mass[i] * velocity[i].squaredNorm();
-    });
+    for (const double row : row_sums_) energy += row;
     return energy;
   }
 
@@ -120,6 +133,7 @@ class EnergyProbe final : public Probe<Dim> {
   double residual_ = 0.0, rise_ = 0.0;
   double residual_transfers_ = 0.0;
   std::optional<double> updated_grid_kinetic_;  // K_grid(v^{n+1}) of the step in progress
+  std::vector<double> row_sums_;                // grid_kinetic_energy's, kept between calls
   std::deque<std::pair<std::int64_t, double>> window_;
   Alarm alarm_;
 };
