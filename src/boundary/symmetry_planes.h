@@ -14,17 +14,18 @@ namespace ks {
 
 namespace detail {
 // Calls f(first index of the line) for every line of nodes along `axis` that crosses `range`, the lines
-// shared among the threads of the enclosing parallel region (each line's nodes are its own).
+// shared among the threads of the enclosing parallel region (each line's nodes are its own). No barrier
+// at the end: the caller places it (for_each_wall_axis).
 template <int Dim, class F>
 void for_each_line(const Grid<Dim>& grid, const NodeRange<Dim>& range, int axis, F&& f) {
   constexpr int G = Grid<Dim>::ghost_layers;
   if constexpr (Dim == 2) {
     const int other = 1 - axis;
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
     for (int j = range.lo[other]; j <= range.hi[other]; ++j) f((j + G) * grid.stride[other]);
   } else {
     const int a = (axis + 1) % 3, b = (axis + 2) % 3;
-#pragma omp for collapse(2) schedule(static)
+#pragma omp for collapse(2) schedule(static) nowait
     for (int j = range.lo[a]; j <= range.hi[a]; ++j)
       for (int k = range.lo[b]; k <= range.hi[b]; ++k) f((j + G) * grid.stride[a] + (k + G) * grid.stride[b]);
   }
@@ -38,6 +39,24 @@ bool near_lower_wall(const NodeRange<Dim>& range, int axis) {
 template <int Dim>
 bool near_upper_wall(const Grid<Dim>& grid, const NodeRange<Dim>& range, int axis) {
   return range.hi[axis] >= grid.cells[axis] - Grid<Dim>::ghost_layers;
+}
+
+// In a parallel region: f(axis, lower_wall, upper_wall) for each axis whose walls `range` reaches, in
+// order, one axis done by every thread before the next starts (corner ghosts are images of images);
+// after the last, the region's end is the barrier.
+template <int Dim, class F>
+void for_each_wall_axis(const Grid<Dim>& grid, const NodeRange<Dim>& range, F&& f) {
+  bool after_an_axis = false;
+  for (int axis = 0; axis < Dim; ++axis) {
+    const bool lower_wall = near_lower_wall(range, axis);
+    const bool upper_wall = near_upper_wall(grid, range, axis);
+    if (!lower_wall && !upper_wall) continue;
+    if (after_an_axis) {
+#pragma omp barrier
+    }
+    f(axis, lower_wall, upper_wall);
+    after_an_axis = true;
+  }
 }
 
 template <int Dim>
@@ -75,8 +94,8 @@ void on_wall(Vec<Dim>& value, int axis) {
 }
 }  // namespace detail
 
-// The fold and the mirror run the lines of an axis in parallel and the axes one after the other (an
-// implicit barrier each), and take several fields in one pass.
+// The fold and the mirror run the lines of an axis in parallel and the axes one after the other (a barrier
+// between two), and take several fields in one pass.
 
 // Adds ghost-node contributions onto their mirror nodes (scalars: mass; vectors: momentum, force).
 // `range` bounds the nodes particles touched this step; nodes outside it hold nothing.
@@ -84,12 +103,9 @@ template <int Dim, class... T>
 void fold_into_domain(const Grid<Dim>& grid, const NodeRange<Dim>& range, std::vector<T>&... fields) {
   constexpr int G = Grid<Dim>::ghost_layers;
 #pragma omp parallel
-  for (int axis = 0; axis < Dim; ++axis) {
+  detail::for_each_wall_axis(grid, range, [&](int axis, bool lower_wall, bool upper_wall) {
     const int s = grid.stride[axis];
     const int upper = G + grid.cells[axis];
-    const bool lower_wall = detail::near_lower_wall(range, axis);
-    const bool upper_wall = detail::near_upper_wall(grid, range, axis);
-    if (!lower_wall && !upper_wall) continue;
     detail::for_each_line(grid, range, axis, [&](int line) {
       const auto fold_line = [&](auto& field) {
         if (lower_wall) {
@@ -105,7 +121,7 @@ void fold_into_domain(const Grid<Dim>& grid, const NodeRange<Dim>& range, std::v
       };
       (fold_line(fields), ...);
     });
-  }
+  });
 }
 
 template <int Dim, class T>
@@ -118,12 +134,9 @@ template <int Dim, class... T>
 void mirror_into_ghosts(const Grid<Dim>& grid, const NodeRange<Dim>& range, std::vector<T>&... fields) {
   constexpr int G = Grid<Dim>::ghost_layers;
 #pragma omp parallel
-  for (int axis = 0; axis < Dim; ++axis) {
+  detail::for_each_wall_axis(grid, range, [&](int axis, bool lower_wall, bool upper_wall) {
     const int s = grid.stride[axis];
     const int upper = G + grid.cells[axis];
-    const bool lower_wall = detail::near_lower_wall(range, axis);
-    const bool upper_wall = detail::near_upper_wall(grid, range, axis);
-    if (!lower_wall && !upper_wall) continue;
     detail::for_each_line(grid, range, axis, [&](int line) {
       const auto mirror_line = [&](auto& field) {
         if (lower_wall) {
@@ -139,7 +152,7 @@ void mirror_into_ghosts(const Grid<Dim>& grid, const NodeRange<Dim>& range, std:
       };
       (mirror_line(fields), ...);
     });
-  }
+  });
 }
 
 template <int Dim, class T>

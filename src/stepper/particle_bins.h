@@ -173,7 +173,10 @@ class ParticleBins {
         const int t = tiles[i];
         f(order_.data() + tile_begin_[t], std::ptrdiff_t(tile_begin_[t + 1] - tile_begin_[t]));
       });
+      // The next colour waits for this one; after the last, the region's end does.
+      if (color + 1 < colors) {
 #pragma omp barrier
+      }
     }
   }
 
