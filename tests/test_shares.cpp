@@ -1,7 +1,7 @@
 // The parallel work split: Shares hands out every item exactly once whatever the team's size and takes
 // from a partner as the cores' distance says, the cross-core round trip is measured, the bins' sort and
-// partition stay right as the particles move between builds, and the walls' fold and mirror of several
-// fields in one pass give the bits of one field at a time.
+// partition stay right as the particles move between builds, the partition follows the threads' pace, and the
+// walls' fold and mirror of several fields in one pass give the bits of one field at a time.
 #include <omp.h>
 
 #include <algorithm>
@@ -14,6 +14,7 @@
 
 #include "boundary/symmetry_planes.h"
 #include "core/cross_core.h"
+#include "core/share_pace.h"
 #include "core/shares.h"
 #include "stepper/particle_bins.h"
 
@@ -76,16 +77,22 @@ void check_bins(const ks::ParticleBins<2>& bins, const std::vector<ks::Vec<2>>& 
   });
   CHECK(bins.order() == expected);
 
-  // Shares: one per thread, from 0 to n, each starting where a tile starts, within a tile of equal parts.
+  // Shares: one per thread, from 0 to n, each starting where a tile starts, within a tile of the shares'
+  // fractions of the particles (which follow the threads' pace in the last scatters).
   const auto bounds = bins.particle_bounds();
   REQUIRE(bounds.size() == static_cast<std::size_t>(threads) + 1);
   CHECK(bounds.front() == 0);
   CHECK(bounds.back() == static_cast<std::ptrdiff_t>(n));
+  const std::vector<double>& fractions = bins.share_fractions();
+  REQUIRE(fractions.size() == static_cast<std::size_t>(threads));
+  CHECK(std::accumulate(fractions.begin(), fractions.end(), 0.0) == Approx(1.0));
+  double before = 0.0;
   for (int k = 1; k < threads; ++k) {
     INFO("share " << k);
     CHECK(bounds[k] >= bounds[k - 1]);
-    // Share k starts at the first tile that starts at or after the k-th equal part.
-    const std::ptrdiff_t b = bounds[k], target = static_cast<std::ptrdiff_t>(n) * k / threads;
+    // Share k starts at the first tile that starts at or after the shares before it's part.
+    before += fractions[k - 1];
+    const std::ptrdiff_t b = bounds[k], target = std::llround(static_cast<double>(n) * before);
     CHECK(b >= target);
     if (b > 0 && b < static_cast<std::ptrdiff_t>(n))
       CHECK(tile_of(positions[expected[b]], grid) != tile_of(positions[expected[b - 1]], grid));
@@ -219,6 +226,31 @@ TEST_CASE("The bins sort by tile and split the work right as the particles move 
       check_bins(bins, positions, grid, threads);
     }
   }
+}
+
+TEST_CASE("The shares' parts of the particles move a tenth of the way to the threads' speeds", "[shares]") {
+  const auto pace = [](std::vector<double> seconds_per_1000) {
+    std::vector<ks::ThreadPace> threads;
+    for (const double seconds : seconds_per_1000) threads.push_back({seconds, 1000});
+    return threads;
+  };
+  // Equal speeds keep the split.
+  CHECK(ks::next_share_fractions({0.5, 0.5}, pace({1e-3, 1e-3})) == std::vector<double>{0.5, 0.5});
+  // Thread 1 at half the speed: even times need 2/3 and 1/3; one step goes a tenth of the way.
+  std::vector<double> fractions = ks::next_share_fractions({0.5, 0.5}, pace({1e-3, 2e-3}));
+  CHECK(fractions[0] == Approx(0.5 + 0.1 * (2.0 / 3.0 - 0.5)));
+  CHECK(fractions[1] == Approx(0.5 - 0.1 * (2.0 / 3.0 - 0.5)));
+  for (int step = 0; step < 200; ++step) fractions = ks::next_share_fractions(fractions, pace({1e-3, 2e-3}));
+  CHECK(fractions[0] == Approx(2.0 / 3.0));
+  // A thread that measured nothing (it took no part) leaves the split as it was.
+  CHECK(ks::next_share_fractions({0.6, 0.4}, {{1e-3, 1000}, {0.0, 0}}) == std::vector<double>{0.6, 0.4});
+  // However slow a thread looks, its share stays above a quarter of an equal one; three shares sum to 1.
+  for (int step = 0; step < 200; ++step) fractions = ks::next_share_fractions(fractions, pace({1e-3, 1.0}));
+  CHECK(fractions[1] == Approx(0.25 / 2));
+  CHECK(fractions[0] + fractions[1] == Approx(1.0));
+  const std::vector<double> three = ks::next_share_fractions({0.2, 0.3, 0.5}, pace({1e-3, 3e-3, 2e-3}));
+  CHECK(std::accumulate(three.begin(), three.end(), 0.0) == Approx(1.0));
+  CHECK(three[0] > 0.2);  // the fastest gains
 }
 
 TEST_CASE("Folding and mirroring several fields in one pass gives the bits of one field at a time",

@@ -5,14 +5,16 @@
 // order and each tile's particles in array order, so every node receives its contributions in the same
 // order whatever the thread count: bit-identical results without atomics (ARCHITECTURE.md).
 // The bins also give the node tiles touched this step, so the grid is cleared and updated only there,
-// and the step's partition of the work among the threads: share k is a run of particle tiles holding an
-// equal part of the particles, with their positions in the array (the arrays are in tile order) and the
-// node tiles about them. Every pass of the step splits by it, so a thread finds its particles and nodes
-// in its own core's cache from pass to pass (core/shares.h); a thread slowed by the host gets help.
+// and the step's partition of the work among the threads: share k is a run of particle tiles holding a
+// part of the particles in proportion to thread k's measured speed (core/share_pace.h), with their
+// positions in the array (the arrays are in tile order) and the node tiles about them. Every pass of the
+// step splits by it, so a thread finds its particles and nodes in its own core's cache from pass to pass
+// (core/shares.h); a thread slowed by the host for a moment gets help.
 #include <omp.h>
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -20,6 +22,7 @@
 #include <vector>
 
 #include "core/fast_floor.h"
+#include "core/share_pace.h"
 #include "core/shares.h"
 #include "state/grid.h"
 
@@ -153,6 +156,10 @@ class ParticleBins {
   std::span<const std::ptrdiff_t> particle_bounds() const {
     return particle_bounds_;
   }
+  // The part of the particles each share holds (before the rounding to whole tiles).
+  const std::vector<double>& share_fractions() const {
+    return share_fractions_;
+  }
   std::size_t particle_bytes() const {
     return (tile_of_.capacity() + order_.capacity()) * sizeof(std::uint32_t);
   }
@@ -161,21 +168,37 @@ class ParticleBins {
   // colour in parallel (a tile per call: the caller's particle loop is its own, and inlined). A thread
   // takes its share's tiles of the colour; the shares are far apart, so threads do not write to the same
   // cache lines. Any split gives the same result, as tiles of one colour touch disjoint nodes.
+  // Each thread's time on the tiles and their particles go to its pace (core/share_pace.h): the scatter is
+  // the step's largest pass, and the next partition follows the threads' speed in it.
   template <class F>
   void for_each_tile_colored(F&& f) const {
     std::vector<Shares> shares;
     shares.reserve(colors);
     for (int color = 0; color < colors; ++color) shares.emplace_back(color_bounds_[color]);
 #pragma omp parallel
-    for (int color = 0; color < colors; ++color) {
-      const std::vector<int>& tiles = tiles_by_color_[color];
-      shares[color].run(1, [&](std::ptrdiff_t i, std::ptrdiff_t) {
-        const int t = tiles[i];
-        f(order_.data() + tile_begin_[t], std::ptrdiff_t(tile_begin_[t + 1] - tile_begin_[t]));
-      });
-      // The next colour waits for this one; after the last, the region's end does.
-      if (color + 1 < colors) {
+    {
+      using WallClock = std::chrono::steady_clock;
+      WallClock::duration working{};
+      std::int64_t particles = 0;
+      for (int color = 0; color < colors; ++color) {
+        const std::vector<int>& tiles = tiles_by_color_[color];
+        const WallClock::time_point start = WallClock::now();
+        shares[color].run(1, [&](std::ptrdiff_t i, std::ptrdiff_t) {
+          const int t = tiles[i];
+          const std::ptrdiff_t count = tile_begin_[t + 1] - tile_begin_[t];
+          f(order_.data() + tile_begin_[t], count);
+          particles += count;
+        });
+        working += WallClock::now() - start;
+        // The next colour waits for this one; after the last, the region's end does.
+        if (color + 1 < colors) {
 #pragma omp barrier
+        }
+      }
+      const std::size_t thread = omp_get_thread_num();
+      if (thread < pace_.size()) {
+        pace_[thread].seconds += std::chrono::duration<double>(working).count();
+        pace_[thread].particles += particles;
       }
     }
   }
@@ -256,21 +279,30 @@ class ParticleBins {
     partition();
   }
 
-  // Share k: the particle tiles from the first whose particles start at or after an equal k-th part of
-  // them; the colours' tiles and the node tiles split where those tiles begin (a node tile goes with the
-  // particle tile at its centre: node tile s holds the nodes of particle tile s - 1).
+  // Share k: the particle tiles from the first whose particles start at or after the shares before k's
+  // fractions of them (equal ones at first or for a new team size, then following the threads' pace since
+  // the last partition); the colours' tiles and the node tiles split where those tiles begin (a node tile
+  // goes with the particle tile at its centre: node tile s holds the nodes of particle tile s - 1).
   void partition() {
     const int threads = omp_get_max_threads();
+    if (pace_.size() == static_cast<std::size_t>(threads) && share_fractions_.size() == pace_.size())
+      share_fractions_ = next_share_fractions(share_fractions_, pace_);
+    else
+      share_fractions_.assign(threads, 1.0 / threads);
+    pace_.assign(threads, ThreadPace{});
     const std::uint64_t n = tile_begin_.back();
     std::vector<int> first_tile(threads + 1);
     particle_bounds_.resize(threads + 1);
+    double before = 0.0;  // the fraction of the particles in the shares before k
     for (int k = 0; k <= threads; ++k) {
+      const auto first_particle = static_cast<std::uint64_t>(std::llround(n * before));
       first_tile[k] = k == threads
                           ? particle_tile_count_
-                          : static_cast<int>(std::lower_bound(tile_begin_.begin(), tile_begin_.end() - 1,
-                                                              n * k / threads) -
-                                             tile_begin_.begin());
+                          : static_cast<int>(
+                                std::lower_bound(tile_begin_.begin(), tile_begin_.end() - 1, first_particle) -
+                                tile_begin_.begin());
       particle_bounds_[k] = tile_begin_[first_tile[k]];
+      if (k < threads) before += share_fractions_[k];
     }
     for (int color = 0; color < colors; ++color) {
       const std::vector<int>& tiles = tiles_by_color_[color];
@@ -335,6 +367,10 @@ class ParticleBins {
   // the active node tiles.
   std::vector<std::ptrdiff_t> particle_bounds_, node_bounds_;
   std::array<std::vector<std::ptrdiff_t>, colors> color_bounds_;
+  // The part of the particles each share gets, and the threads' pace since the last partition (written by
+  // the scatter, which only reads the bins otherwise).
+  std::vector<double> share_fractions_;
+  mutable std::vector<ThreadPace> pace_;
 };
 
 }  // namespace ks
