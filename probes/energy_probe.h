@@ -99,16 +99,12 @@ class EnergyProbe final : public Probe<Dim> {
   // thread count (twice a step, serial it took ~3 % of a two-thread run).
   double grid_kinetic_energy(const Simulation<Dim>& sim, const std::vector<Vec<Dim>>& velocity) {
     const Grid<Dim>& grid = sim.grid();
-    const NodeRange<Dim>& active = sim.active_nodes();
-    const int first_row = std::max(active.lo[Dim - 1], 0),
-              last_row = std::min(active.hi[Dim - 1], grid.cells[Dim - 1]);
-    row_sums_.assign(std::max(0, last_row - first_row + 1), 0.0);
+    const PhysicalRows<Dim> rows(sim.active_nodes(), grid.cells);
+    row_sums_.assign(rows.count, 0.0);
 #pragma omp parallel for schedule(static)
-    for (std::size_t r = 0; r < row_sums_.size(); ++r) {
-      NodeRange<Dim> slab = active;
-      slab.lo[Dim - 1] = slab.hi[Dim - 1] = first_row + static_cast<int>(r);
+    for (int r = 0; r < rows.count; ++r) {
       double& energy = row_sums_[r];
-      for_each_physical_node(slab, grid.cells, [&](const IVec<Dim>& node) {
+      for_each_physical_node(rows.row(r), grid.cells, [&](const IVec<Dim>& node) {
         double share = 1.0;
         for (int d = 0; d < Dim; ++d)
           if (node[d] == 0 || node[d] == grid.cells[d]) share *= 0.5;

@@ -139,6 +139,24 @@ void for_each_physical_node(const NodeRange<Dim>& range, const IVec<Dim>& cells,
   }
 }
 
+// The physical rows of `range` (slabs across the last axis, ghosts left out): how many, and row r as a
+// range of its own, for probes that reduce over the nodes row by row in parallel and combine the rows in
+// order (the same value for any thread count).
+template <int Dim>
+struct PhysicalRows {
+  NodeRange<Dim> range;
+  int first = 0, count = 0;
+  PhysicalRows(const NodeRange<Dim>& active, const IVec<Dim>& cells) : range(active) {
+    first = std::max(active.lo[Dim - 1], 0);
+    count = std::max(0, std::min(active.hi[Dim - 1], cells[Dim - 1]) - first + 1);
+  }
+  NodeRange<Dim> row(int r) const {
+    NodeRange<Dim> slab = range;
+    slab.lo[Dim - 1] = slab.hi[Dim - 1] = first + r;
+    return slab;
+  }
+};
+
 // The cell holding x, clamped into the grid.
 template <int Dim>
 IVec<Dim> cell_of(const Vec<Dim>& x, const Grid<Dim>& grid) {

@@ -31,17 +31,12 @@ class SmallMassProbe final : public Probe<Dim> {
     const double full = sim.full_cell_mass(), limit = spec_.mass_fraction * full;
     const double applied_from = sim.min_acceleration_mass();
     // Rows of nodes in parallel, combined in row order (the first node wins a tie).
-    const NodeRange<Dim>& active = sim.active_nodes();
-    const int first_row = std::max(active.lo[Dim - 1], 0),
-              last_row = std::min(active.hi[Dim - 1], grid.cells[Dim - 1]);
-    const int rows = std::max(0, last_row - first_row + 1);
-    rows_.assign(rows, Row{});
+    const PhysicalRows<Dim> rows(sim.active_nodes(), grid.cells);
+    rows_.assign(rows.count, Row{});
 #pragma omp parallel for schedule(static)
-    for (int r = 0; r < rows; ++r) {
-      NodeRange<Dim> slab = active;
-      slab.lo[Dim - 1] = slab.hi[Dim - 1] = first_row + r;
+    for (int r = 0; r < rows.count; ++r) {
       Row& row = rows_[r];
-      for_each_physical_node(slab, grid.cells, [&](const IVec<Dim>& node) {
+      for_each_physical_node(rows.row(r), grid.cells, [&](const IVec<Dim>& node) {
         const int i = grid.index(node);
         const double m = grid.mass[i];
         if (!(m > 0.0 && m < limit)) return;
