@@ -1,7 +1,8 @@
 // The parallel work split: Shares hands out every item exactly once whatever the team's size and takes
 // from a partner as the cores' distance says, the cross-core round trip is measured, the bins' sort and
-// partition stay right as the particles move between builds, the partition follows the threads' pace, and the
-// walls' fold and mirror of several fields in one pass give the bits of one field at a time.
+// partition stay right as the particles move between builds (and their node passes visit each touched node
+// once), the partition follows the threads' pace, and the walls' fold and mirror of several fields in one
+// pass give the bits of one field at a time.
 #include <omp.h>
 
 #include <algorithm>
@@ -115,6 +116,16 @@ void check_bins(const ks::ParticleBins<2>& bins, const std::vector<ks::Vec<2>>& 
       for (int a = -1; a <= 2; ++a) CHECK(node_visits[grid.index(cell + ks::IVec<2>(a, b))].load() == 1);
   }
   for (std::size_t i = 0; i < grid.node_count(); ++i) CHECK(node_visits[i].load() <= 1);
+
+  // The team's own-share node pass (inside a region, no help) visits the same nodes, once each, also when
+  // the team is smaller than the partition.
+  for (const int team : {threads, 1}) {
+    INFO("team of " << team);
+    std::vector<std::atomic<int>> own_visits(grid.node_count());
+#pragma omp parallel num_threads(team)
+    bins.for_each_own_active_node(grid, [&](int i) { own_visits[i].fetch_add(1); });
+    for (std::size_t i = 0; i < grid.node_count(); ++i) CHECK(own_visits[i].load() == node_visits[i].load());
+  }
 }
 
 // Items 0..199 in two shares, thread 1 held back until thread 0 is done: which thread worked each item.

@@ -215,6 +215,16 @@ class ParticleBins {
     });
   }
 
+  // The same from inside a parallel region, by every thread of its team: each visits the node tiles of the
+  // shares it owns and takes none of its partners', so the team needs no shared state and no barrier
+  // (work for a region that does something else too).
+  template <class F>
+  void for_each_own_active_node(const Grid<Dim>& grid, F&& f) const {
+    const int shares = static_cast<int>(node_bounds_.size()) - 1, team = omp_get_num_threads();
+    for (int s = omp_get_thread_num(); s < shares; s += team)
+      for (std::ptrdiff_t i = node_bounds_[s]; i < node_bounds_[s + 1]; ++i) for_tile_nodes(grid, i, f);
+  }
+
  private:
   template <class F>
   void for_tile_nodes(const Grid<Dim>& grid, std::ptrdiff_t i, F& f) const {

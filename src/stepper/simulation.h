@@ -126,12 +126,11 @@ class Simulation {
   G2PFields<Dim> transfer_fields(const Kernel& kernel);
   template <class Kernel>
   void apply_xpic(const Kernel& kernel);
-  void clear_touched_nodes();
   void attach_deformation_outputs(G2PFields<Dim>& fields);
   void notify(Stage stage) {
     if (observer_) observer_->at_stage(stage, *this);
   }
-  void refresh_measures();
+  void refresh_measures(bool clearing_touched_nodes = false);
 
   Scene scene_;
   MaterialSpec material_;

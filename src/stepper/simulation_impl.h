@@ -341,11 +341,10 @@ void Simulation<Dim>::step() {
         },
         eos_);
   notify(Stage::after_g2p);
-  clear_touched_nodes();
   clock_.time += dt;
   clock_.last_dt = dt;
   ++clock_.step;
-  refresh_measures();
+  refresh_measures(/*clearing_touched_nodes=*/true);
   dissipated_energy_ += dt * measures_.dissipation_rate;
   notify(Stage::end_of_step);
 }
@@ -597,26 +596,27 @@ void Simulation<Dim>::apply_xpic(const Kernel& kernel) {
   mirror_into_ghosts(grid_, bins_.active_range(), v_star);
 }
 
+// The measures of the state; at the end of a step, the same parallel region also clears the scattered
+// fields of the nodes touched in the step for the next scatter (the measures read particles only).
 template <int Dim>
-void Simulation<Dim>::clear_touched_nodes() {
-  const bool scalar = !grid_.scalar.empty();
-  bins_.for_each_active_node(grid_, [&](int i) {
-    grid_.mass[i] = 0.0;
-    grid_.momentum[i].setZero();
-    grid_.force[i].setZero();
-    if (scalar) grid_.scalar[i] = 0.0;
-  });
-}
-
-template <int Dim>
-void Simulation<Dim>::refresh_measures() {
+void Simulation<Dim>::refresh_measures(bool clearing_touched_nodes) {
   const MeasureInputs inputs{material_.density, material_.viscosity, scene_.solver.bulk_viscosity * grid_.h,
                              material_.K, scene_.solver.wave_speed == WaveSpeedKind::initial_K};
   std::vector<Mat<Dim>>* stress = stress_with_measures_ ? &volume_stress_ : nullptr;
+  const bool scalar = !grid_.scalar.empty();
+  const auto clear_touched_nodes = [&] {
+    if (!clearing_touched_nodes) return;
+    bins_.for_each_own_active_node(grid_, [&](int i) {
+      grid_.mass[i] = 0.0;
+      grid_.momentum[i].setZero();
+      grid_.force[i].setZero();
+      if (scalar) grid_.scalar[i] = 0.0;
+    });
+  };
   measures_ = std::visit(
       [&](const auto& eos) {
-        return measure_state(particles_, eos, inputs, gravity_, domain_size_, stress,
-                             bins_.particle_bounds());
+        return measure_state(particles_, eos, inputs, gravity_, domain_size_, stress, bins_.particle_bounds(),
+                             clear_touched_nodes);
       },
       eos_);
   volume_stress_current_ = stress_with_measures_;

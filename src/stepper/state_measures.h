@@ -45,11 +45,15 @@ struct MeasureInputs {
 };
 
 // `volume_stress`, when given, receives V_p sigma_p (materials/fluid.h) with P = P(J).
-template <int Dim, class Eos>
-StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, const MeasureInputs& in,
-                            const Vec<Dim>& gravity, const Vec<Dim>& domain_size,
-                            std::vector<Mat<Dim>>* volume_stress = nullptr,
-                            std::span<const std::ptrdiff_t> particle_bounds = {}) {
+// `alongside()` is called by every thread of the pass's parallel region before its share of the measures,
+// with no barrier after it: work that must not touch what the measures read or write, given the region so
+// that it costs no fork and join of its own and the threads' imbalance in it and in the measures can even
+// out.
+template <int Dim, class Eos, class Alongside = void (*)()>
+StateMeasures measure_state(
+    const Particles<Dim>& particles, const Eos& eos, const MeasureInputs& in, const Vec<Dim>& gravity,
+    const Vec<Dim>& domain_size, std::vector<Mat<Dim>>* volume_stress = nullptr,
+    std::span<const std::ptrdiff_t> particle_bounds = {}, Alongside&& alongside = [] {}) {
   constexpr int chunk = 64;  // fixed, for sums that do not depend on the thread count
   const int n = static_cast<int>(particles.size());
   const int chunks = (n + chunk - 1) / chunk;
@@ -72,52 +76,55 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
   chunk_bounds.back() = chunks;
   Shares shares(std::move(chunk_bounds));
 #pragma omp parallel
-  shares.run(1, [&](std::ptrdiff_t chunk_index, std::ptrdiff_t) {
-    const int c = static_cast<int>(chunk_index);
-    Partial s;  // a local: the stress stores could alias partials[c] and keep every sum in memory
-    for (int p = c * chunk; p < std::min(n, (c + 1) * chunk); ++p) {
-      const Vec<Dim>& x = particles.position[p];
-      const Vec<Dim>& v = particles.velocity[p];
-      const double J = particles.J[p], m = particles.mass[p], V0 = particles.reference_volume[p];
-      if (s.bad < 0) {
-        if (!x.allFinite() || !v.allFinite() || !std::isfinite(J)) {
-          s.bad = p, s.reason = "non-finite position, velocity or J";
-        } else if ((x.array() < 0.0).any() || (x.array() > domain_size.array()).any()) {
-          s.bad = p, s.reason = "particle left the domain";
+  {
+    alongside();
+    shares.run(1, [&](std::ptrdiff_t chunk_index, std::ptrdiff_t) {
+      const int c = static_cast<int>(chunk_index);
+      Partial s;  // a local: the stress stores could alias partials[c] and keep every sum in memory
+      for (int p = c * chunk; p < std::min(n, (c + 1) * chunk); ++p) {
+        const Vec<Dim>& x = particles.position[p];
+        const Vec<Dim>& v = particles.velocity[p];
+        const double J = particles.J[p], m = particles.mass[p], V0 = particles.reference_volume[p];
+        if (s.bad < 0) {
+          if (!x.allFinite() || !v.allFinite() || !std::isfinite(J)) {
+            s.bad = p, s.reason = "non-finite position, velocity or J";
+          } else if ((x.array() < 0.0).any() || (x.array() > domain_size.array()).any()) {
+            s.bad = p, s.reason = "particle left the domain";
+          }
         }
+        if (s.inverted < 0 && J <= 0.0) s.inverted = p;
+        const double speed = v.norm();
+        s.kinetic += 0.5 * m * v.squaredNorm();
+        s.gravitational -= m * gravity.dot(x);
+        s.min_J = std::min(s.min_J, J);
+        s.max_J = std::max(s.max_J, J);
+        s.max_speed = std::max(s.max_speed, speed);
+        // J <= 0 ends the run, but the state is still measured (and its stress formed) as it is.
+        const auto eos_point = eos.evaluate(J);
+        const double mu_b = bulk_viscous ? bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J,
+                                                                      eos_point.tangent_bulk_modulus)
+                                         : 0.0;
+        if (J > 0.0) {
+          s.stored += V0 * eos_point.stored_energy;
+          // c^2 = K_t / rho with rho = rho0 / J; the old rule takes K in place of K_t.
+          const double J_over_rho0 = J / in.rho0;
+          s.max_tangent =
+              std::max(s.max_tangent, std::sqrt(eos_point.tangent_bulk_modulus * J_over_rho0) + speed);
+          if (in.initial_K_signal)
+            s.max_initial = std::max(s.max_initial, std::sqrt(in.K * J_over_rho0) + speed);
+          if (bulk_viscous)
+            s.dissipation += J * V0 * bulk_viscous_dissipation_rate(particles.velocity_gradient[p], mu_b);
+        }
+        if (volume_stress)
+          (*volume_stress)[p] = fluid_volume_stress<Dim>(eos_point.pressure, J, V0,
+                                                         has_L ? &particles.velocity_gradient[p] : nullptr,
+                                                         viscous ? in.viscosity : 0.0, mu_b);
+        if (viscous)
+          s.dissipation += J * V0 * viscous_dissipation_rate(particles.velocity_gradient[p], in.viscosity);
       }
-      if (s.inverted < 0 && J <= 0.0) s.inverted = p;
-      const double speed = v.norm();
-      s.kinetic += 0.5 * m * v.squaredNorm();
-      s.gravitational -= m * gravity.dot(x);
-      s.min_J = std::min(s.min_J, J);
-      s.max_J = std::max(s.max_J, J);
-      s.max_speed = std::max(s.max_speed, speed);
-      // J <= 0 ends the run, but the state is still measured (and its stress formed) as it is.
-      const auto eos_point = eos.evaluate(J);
-      const double mu_b = bulk_viscous ? bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J,
-                                                                    eos_point.tangent_bulk_modulus)
-                                       : 0.0;
-      if (J > 0.0) {
-        s.stored += V0 * eos_point.stored_energy;
-        // c^2 = K_t / rho with rho = rho0 / J; the old rule takes K in place of K_t.
-        const double J_over_rho0 = J / in.rho0;
-        s.max_tangent =
-            std::max(s.max_tangent, std::sqrt(eos_point.tangent_bulk_modulus * J_over_rho0) + speed);
-        if (in.initial_K_signal)
-          s.max_initial = std::max(s.max_initial, std::sqrt(in.K * J_over_rho0) + speed);
-        if (bulk_viscous)
-          s.dissipation += J * V0 * bulk_viscous_dissipation_rate(particles.velocity_gradient[p], mu_b);
-      }
-      if (volume_stress)
-        (*volume_stress)[p] = fluid_volume_stress<Dim>(eos_point.pressure, J, V0,
-                                                       has_L ? &particles.velocity_gradient[p] : nullptr,
-                                                       viscous ? in.viscosity : 0.0, mu_b);
-      if (viscous)
-        s.dissipation += J * V0 * viscous_dissipation_rate(particles.velocity_gradient[p], in.viscosity);
-    }
-    partials[c] = s;
-  });
+      partials[c] = s;
+    });
+  }
   StateMeasures out;
   out.min_J = std::numeric_limits<double>::infinity();
   out.max_J = -std::numeric_limits<double>::infinity();
