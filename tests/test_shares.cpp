@@ -2,7 +2,7 @@
 // from a partner as the cores' distance says, the cross-core round trip is measured, the bins' sort and
 // partition stay right as the particles move between builds (and their node passes visit each touched node
 // once), the partition follows the threads' pace, and the walls' fold and mirror of several fields in one
-// pass give the bits of one field at a time.
+// pass give the bits of one field at a time, by the bins' line owners the bits of the whole range.
 #include <omp.h>
 
 #include <algorithm>
@@ -289,4 +289,56 @@ TEST_CASE("Folding and mirroring several fields in one pass gives the bits of on
   ks::mirror_into_ghosts(one_by_one, one_by_one.force);
   CHECK(grid.momentum == one_by_one.momentum);
   CHECK(grid.force == one_by_one.force);
+}
+
+TEST_CASE(
+    "Folding and mirroring by the bins' line owners gives the bits of the whole range where particles read",
+    "[shares]") {
+  const ks::Grid<2> empty = domain();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> value(-1.0, 1.0);
+  for (const int threads : {2, 3}) {
+    INFO(threads << " threads");
+    const Threads team(threads);
+    ks::ParticleBins<2> bins(empty);
+    // Near every wall and corner, and a few far from all of them (lines whose walls hold nothing).
+    std::vector<ks::Vec<2>> positions = random_positions(rng, 600, {0.0, 0.0}, {0.4, 0.03});
+    for (const auto& [lo, hi] : std::vector<std::pair<ks::Vec<2>, ks::Vec<2>>>{{{0.0, 0.2}, {0.02, 0.3}},
+                                                                               {{0.38, 0.1}, {0.4, 0.6}},
+                                                                               {{0.1, 0.58}, {0.2, 0.6}},
+                                                                               {{0.15, 0.35}, {0.25, 0.45}}})
+      for (const ks::Vec<2>& x : random_positions(rng, 300, lo, hi)) positions.push_back(x);
+    bins.build(positions, empty);
+    // What the particles deposit: values on the nodes their stencils (cells c - 1 .. c + 2) reach.
+    ks::Grid<2> by_owner = empty;
+    std::vector<int> read_nodes;
+    for (const ks::Vec<2>& x : positions) {
+      const ks::IVec<2> cell = (x / empty.h).array().floor().cast<int>().matrix();
+      for (int b = -1; b <= 2; ++b)
+        for (int a = -1; a <= 2; ++a) read_nodes.push_back(empty.index(cell + ks::IVec<2>(a, b)));
+    }
+    for (const int i : read_nodes) {
+      by_owner.mass[i] = value(rng) + 1.0;
+      by_owner.momentum[i] = ks::Vec<2>(value(rng), value(rng));
+      by_owner.velocity[i] = ks::Vec<2>(value(rng), value(rng));
+    }
+    // A velocity next to the left wall on a row no particle reaches: its line is not the bins'.
+    const int far_twin = empty.index(ks::IVec<2>(1, 40)), far_ghost = empty.index(ks::IVec<2>(-1, 40));
+    by_owner.velocity[far_twin] = ks::Vec<2>(0.5, 0.5);
+    ks::Grid<2> whole = by_owner;
+    ks::fold_into_domain(by_owner, bins, by_owner.mass, by_owner.momentum);
+    ks::fold_into_domain(whole, bins.active_range(), whole.mass, whole.momentum);
+    ks::mirror_into_ghosts(by_owner, bins, by_owner.velocity);
+    ks::mirror_into_ghosts(whole, bins.active_range(), whole.velocity);
+    // The fold never writes ghosts, so every physical node is compared; the mirror where particles read.
+    for (std::size_t i = 0; i < empty.node_count(); ++i) {
+      if (!empty.is_physical(empty.node_of(static_cast<int>(i)))) continue;
+      CHECK(by_owner.mass[i] == whole.mass[i]);
+      CHECK(by_owner.momentum[i] == whole.momentum[i]);
+    }
+    for (const int i : read_nodes) CHECK(by_owner.velocity[i] == whole.velocity[i]);
+    // Lines whose wall nodes no particle touched are left alone.
+    CHECK(whole.velocity[far_ghost] == ks::Vec<2>(-0.5, 0.5));
+    CHECK(by_owner.velocity[far_ghost] == ks::Vec<2>::Zero());
+  }
 }

@@ -8,18 +8,60 @@
 //   interpolation near a wall sees the symmetric field (normal velocity odd, tangential even).
 // The result is no penetration and free slip, for every kernel, whatever its support.
 // Axes are folded in order, so corner ghosts (images of images) land on the right node.
+#include <omp.h>
+
 #include "state/grid.h"
 
 namespace ks {
 
 namespace detail {
-// Calls f(first index of the line) for every line of nodes along `axis` that crosses `range`, the lines
-// shared among the threads of the enclosing parallel region (each line's nodes are its own). No barrier
-// at the end: the caller places it (for_each_wall_axis).
-template <int Dim, class F>
-void for_each_line(const Grid<Dim>& grid, const NodeRange<Dim>& range, int axis, F&& f) {
+// Which lines of a wall a thread of the enclosing parallel region does: given a NodeRange, every line
+// crossing it, in equal runs; given the step's bins (ParticleBins: active_range() and node_owner()), each
+// line of their range goes to the share that owns the node tile of its wall node (the thread whose core
+// holds those nodes since the scatter), and a line whose wall node no particle touched is skipped: its
+// ghosts and wall node hold nothing, and no particle reads its ghosts (a particle that touches a ghost
+// touches the wall node too).
+template <class Lines>
+concept ByOwner = requires(const Lines& lines) {
+  lines.active_range();
+};
+
+template <int Dim, class Lines>
+const NodeRange<Dim>& range_of(const Lines& lines) {
+  if constexpr (ByOwner<Lines>)
+    return lines.active_range();
+  else
+    return lines;
+}
+
+// Calls f(first index of the line) for every line of nodes along `axis` that is this thread's (above), on
+// the wall at node `wall` of that axis. No barrier at the end: the caller places it (for_each_wall_line).
+template <int Dim, class Lines, class F>
+void for_each_line(const Grid<Dim>& grid, const Lines& lines, int axis, int wall, F&& f) {
   constexpr int G = Grid<Dim>::ghost_layers;
-  if constexpr (Dim == 2) {
+  const NodeRange<Dim>& range = range_of<Dim>(lines);
+  if constexpr (ByOwner<Lines>) {
+    const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+    const auto visit = [&](IVec<Dim> node) {
+      node[axis] = wall;
+      const int owner = lines.node_owner(node);
+      if (owner >= 0 && owner % team == thread) {
+        node[axis] = -G;
+        f(grid.index(node));
+      }
+    };
+    if constexpr (Dim == 2) {
+      for (int j = range.lo[1 - axis]; j <= range.hi[1 - axis]; ++j) visit(IVec<2>::Constant(j));
+    } else {
+      const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+      for (int j = range.lo[a]; j <= range.hi[a]; ++j)
+        for (int k = range.lo[b]; k <= range.hi[b]; ++k) {
+          IVec<3> node;
+          node[a] = j, node[b] = k;
+          visit(node);
+        }
+    }
+  } else if constexpr (Dim == 2) {
     const int other = 1 - axis;
 #pragma omp for schedule(static) nowait
     for (int j = range.lo[other]; j <= range.hi[other]; ++j) f((j + G) * grid.stride[other]);
@@ -41,11 +83,12 @@ bool near_upper_wall(const Grid<Dim>& grid, const NodeRange<Dim>& range, int axi
   return range.hi[axis] >= grid.cells[axis] - Grid<Dim>::ghost_layers;
 }
 
-// In a parallel region: f(axis, lower_wall, upper_wall) for each axis whose walls `range` reaches, in
-// order, one axis done by every thread before the next starts (corner ghosts are images of images);
-// after the last, the region's end is the barrier.
-template <int Dim, class F>
-void for_each_wall_axis(const Grid<Dim>& grid, const NodeRange<Dim>& range, F&& f) {
+// In a parallel region: f(axis, line, lower) for this thread's lines (for_each_line) of each wall that
+// the lines' range reaches, axis by axis in order, one axis done by every thread before the next starts
+// (corner ghosts are images of images); after the last, the region's end is the barrier.
+template <int Dim, class Lines, class F>
+void for_each_wall_line(const Grid<Dim>& grid, const Lines& lines, F&& f) {
+  const NodeRange<Dim>& range = range_of<Dim>(lines);
   bool after_an_axis = false;
   for (int axis = 0; axis < Dim; ++axis) {
     const bool lower_wall = near_lower_wall(range, axis);
@@ -54,7 +97,14 @@ void for_each_wall_axis(const Grid<Dim>& grid, const NodeRange<Dim>& range, F&& 
     if (after_an_axis) {
 #pragma omp barrier
     }
-    f(axis, lower_wall, upper_wall);
+    if (lower_wall) for_each_line(grid, lines, axis, 0, [&](int line) { f(axis, line, true); });
+    // The two walls' nodes on a line are apart unless the axis has at most 2 G cells: then the upper wall
+    // waits for the lower, as on a line the fold goes in that order.
+    if (lower_wall && upper_wall && grid.cells[axis] <= 2 * Grid<Dim>::ghost_layers) {
+#pragma omp barrier
+    }
+    if (upper_wall)
+      for_each_line(grid, lines, axis, grid.cells[axis], [&](int line) { f(axis, line, false); });
     after_an_axis = true;
   }
 }
@@ -97,30 +147,21 @@ void on_wall(Vec<Dim>& value, int axis) {
 // The fold and the mirror run the lines of an axis in parallel and the axes one after the other (a barrier
 // between two), and take several fields in one pass.
 
-// Adds ghost-node contributions onto their mirror nodes (scalars: mass; vectors: momentum, force).
-// `range` bounds the nodes particles touched this step; nodes outside it hold nothing.
-template <int Dim, class... T>
-void fold_into_domain(const Grid<Dim>& grid, const NodeRange<Dim>& range, std::vector<T>&... fields) {
+// Adds ghost-node contributions onto their mirror nodes (scalars: mass; vectors: momentum, force), on the
+// lines `lines` gives (a NodeRange bounding the nodes that hold anything, or the step's bins).
+template <int Dim, class Lines, class... T>
+void fold_into_domain(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&... fields) {
   constexpr int G = Grid<Dim>::ghost_layers;
 #pragma omp parallel
-  detail::for_each_wall_axis(grid, range, [&](int axis, bool lower_wall, bool upper_wall) {
+  detail::for_each_wall_line(grid, lines, [&](int axis, int line, bool lower) {
     const int s = grid.stride[axis];
-    const int upper = G + grid.cells[axis];
-    detail::for_each_line(grid, range, axis, [&](int line) {
-      const auto fold_line = [&](auto& field) {
-        if (lower_wall) {
-          for (int k = 1; k <= G; ++k)
-            detail::fold_one(field[line + (G + k) * s], field[line + (G - k) * s], axis);
-          detail::self_fold(field[line + G * s], axis);
-        }
-        if (upper_wall) {
-          for (int k = 1; k <= G; ++k)
-            detail::fold_one(field[line + (upper - k) * s], field[line + (upper + k) * s], axis);
-          detail::self_fold(field[line + upper * s], axis);
-        }
-      };
-      (fold_line(fields), ...);
-    });
+    const int wall = lower ? G : G + grid.cells[axis], inward = lower ? s : -s;
+    const auto fold_line = [&](auto& field) {
+      for (int k = 1; k <= G; ++k)
+        detail::fold_one(field[line + wall * s + k * inward], field[line + wall * s - k * inward], axis);
+      detail::self_fold(field[line + wall * s], axis);
+    };
+    (fold_line(fields), ...);
   });
 }
 
@@ -130,28 +171,19 @@ void fold_into_domain(const Grid<Dim>& grid, std::vector<T>& field) {
 }
 
 // Sets ghost nodes to the mirror image of their interior twins and zeroes normal components on walls.
-template <int Dim, class... T>
-void mirror_into_ghosts(const Grid<Dim>& grid, const NodeRange<Dim>& range, std::vector<T>&... fields) {
+template <int Dim, class Lines, class... T>
+void mirror_into_ghosts(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&... fields) {
   constexpr int G = Grid<Dim>::ghost_layers;
 #pragma omp parallel
-  detail::for_each_wall_axis(grid, range, [&](int axis, bool lower_wall, bool upper_wall) {
+  detail::for_each_wall_line(grid, lines, [&](int axis, int line, bool lower) {
     const int s = grid.stride[axis];
-    const int upper = G + grid.cells[axis];
-    detail::for_each_line(grid, range, axis, [&](int line) {
-      const auto mirror_line = [&](auto& field) {
-        if (lower_wall) {
-          detail::on_wall(field[line + G * s], axis);
-          for (int k = 1; k <= G; ++k)
-            field[line + (G - k) * s] = detail::mirrored(field[line + (G + k) * s], axis);
-        }
-        if (upper_wall) {
-          detail::on_wall(field[line + upper * s], axis);
-          for (int k = 1; k <= G; ++k)
-            field[line + (upper + k) * s] = detail::mirrored(field[line + (upper - k) * s], axis);
-        }
-      };
-      (mirror_line(fields), ...);
-    });
+    const int wall = lower ? G : G + grid.cells[axis], inward = lower ? s : -s;
+    const auto mirror_line = [&](auto& field) {
+      detail::on_wall(field[line + wall * s], axis);
+      for (int k = 1; k <= G; ++k)
+        field[line + wall * s - k * inward] = detail::mirrored(field[line + wall * s + k * inward], axis);
+    };
+    (mirror_line(fields), ...);
   });
 }
 

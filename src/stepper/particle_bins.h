@@ -48,6 +48,7 @@ class ParticleBins {
     tile_begin_.assign(particle_tile_count_ + 1, 0);
     counted_tiles_ = {0, particle_tile_count_ - 1};  // before the first build, every entry is to be set
     node_tile_marked_.assign(node_tile_count_, 0);
+    node_tile_owner_.assign(node_tile_count_, -1);
     partition();
   }
 
@@ -160,6 +161,16 @@ class ParticleBins {
   const std::vector<double>& share_fractions() const {
     return share_fractions_;
   }
+  // The share that owns the node tile of physical node `node` (ghosts included) this step, -1 when no
+  // particle touched that tile.
+  int node_owner(const IVec<Dim>& node) const {
+    int index = 0, stride = 1;
+    for (int d = 0; d < Dim; ++d) {
+      index += (node[d] + tile_cells) / tile_cells * stride;  // node tile s holds nodes 4s-4..4s-1
+      stride *= node_tiles_[d];
+    }
+    return node_tile_owner_[index];
+  }
   std::size_t particle_bytes() const {
     return (tile_of_.capacity() + order_.capacity()) * sizeof(std::uint32_t);
   }
@@ -255,6 +266,7 @@ class ParticleBins {
 
   void collect_tiles() {
     for (auto& list : tiles_by_color_) list.clear();
+    for (const int t : active_node_tiles_) node_tile_owner_[t] = -1;
     active_node_tiles_.clear();
     marked_node_tiles_ = {node_tile_count_, -1};
     for (int t = counted_tiles_[0]; t <= counted_tiles_[1]; ++t) {
@@ -346,6 +358,9 @@ class ParticleBins {
           std::partition_point(active_node_tiles_.begin(), active_node_tiles_.end(), before_start) -
           active_node_tiles_.begin();
     }
+    for (int k = 0; k < threads; ++k)
+      for (std::ptrdiff_t i = node_bounds_[k]; i < node_bounds_[k + 1]; ++i)
+        node_tile_owner_[active_node_tiles_[i]] = static_cast<std::int16_t>(k);
   }
 
   void mark_node_tiles(const IVec<Dim>& tile) {
@@ -373,6 +388,7 @@ class ParticleBins {
   std::array<int, 2> marked_node_tiles_{0, -1};  // the lowest and highest node tile marked
   std::vector<int> active_node_tiles_;
   std::vector<std::uint8_t> node_tile_marked_;
+  std::vector<std::int16_t> node_tile_owner_;  // per node tile: the share it is in, -1 when not active
   // The partition (partition()): share bounds in the particle array, in each colour's tile list and in
   // the active node tiles.
   std::vector<std::ptrdiff_t> particle_bounds_, node_bounds_;

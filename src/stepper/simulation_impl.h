@@ -403,7 +403,7 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
         const double m = grid_.mass[i];
         grid_.velocity_aux[i] = m > 0.0 ? Vec<Dim>(grid_.momentum[i] / m) : Vec<Dim>::Zero();
       });
-      mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity_aux);
+      mirror_into_ghosts(grid_, bins_, grid_.velocity_aux);
       fields.deformation = &grid_.velocity_aux;
       detail::run_g2p<Dim, Kernel, G2PParts{false, true, true}>(kernel, rule, solver.deformation, fields, dt,
                                                                 grid_, particles_);
@@ -422,7 +422,7 @@ void Simulation<Dim>::scatter(const Kernel& kernel) {
     p2g<Dim, Kernel, false, Fields>(kernel, particles_, volume_stress_, gravity_, bins_, grid_);
   // The scattered fields folded in one pass.
   std::apply(
-      [&](auto&... fields) { fold_into_domain(grid_, bins_.active_range(), fields...); },
+      [&](auto&... fields) { fold_into_domain(grid_, bins_, fields...); },
       std::tuple_cat(detail::tie_if<Fields.mass>(grid_.mass), detail::tie_if<Fields.momentum>(grid_.momentum),
                      detail::tie_if<Fields.force>(grid_.force)));
 }
@@ -454,12 +454,12 @@ void Simulation<Dim>::smooth_pressure(const Kernel& kernel) {
       },
       eos_);
   p2g_mass_weighted(kernel, particles_, pressure_, bins_, grid_, grid_.scalar);
-  fold_into_domain(grid_, bins_.active_range(), grid_.scalar);
+  fold_into_domain(grid_, bins_, grid_.scalar);
   bins_.for_each_active_node(grid_, [&](int i) {
     const double m = grid_.mass[i];
     grid_.scalar[i] = m > 0.0 ? grid_.scalar[i] / m : 0.0;
   });
-  mirror_into_ghosts(grid_, bins_.active_range(), grid_.scalar);
+  mirror_into_ghosts(grid_, bins_, grid_.scalar);
   g2p_interpolate(kernel, grid_.scalar, grid_, particles_, bins_.particle_bounds(), smoothed_pressure_);
 }
 
@@ -507,7 +507,7 @@ void Simulation<Dim>::compute_grid_velocity() {
   bins_.for_each_active_node(grid_, [&](int i) {
     grid_.velocity[i] = detail::velocity_from_momentum(grid_.momentum[i], grid_.mass[i]);
   });
-  mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity);
+  mirror_into_ghosts(grid_, bins_, grid_.velocity);
 }
 
 template <int Dim>
@@ -517,7 +517,7 @@ void Simulation<Dim>::apply_grid_forces(double dt) {
     grid_.velocity_new[i] =
         detail::accelerated_velocity(grid_.velocity[i], grid_.force[i], grid_.mass[i], min_mass, dt);
   });
-  mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity_new);
+  mirror_into_ghosts(grid_, bins_, grid_.velocity_new);
 }
 
 // Both of the above in one pass over the nodes (one parallel region fewer per step). The same numbers: the
@@ -530,7 +530,7 @@ void Simulation<Dim>::compute_grid_velocity_and_apply_forces(double dt) {
     grid_.velocity[i] = detail::velocity_from_momentum(grid_.momentum[i], m);
     grid_.velocity_new[i] = detail::accelerated_velocity(grid_.velocity[i], grid_.force[i], m, min_mass, dt);
   });
-  mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity, grid_.velocity_new);
+  mirror_into_ghosts(grid_, bins_, grid_.velocity, grid_.velocity_new);
 }
 
 // What the velocity update of the G2P reads (transfers/g2p.h): v^{n+1}, and for the FLIP family the
@@ -549,7 +549,7 @@ G2PFields<Dim> Simulation<Dim>::transfer_fields(const Kernel& kernel) {
     case TransferKind::blend: {
       const double a = scene_.solver.flip_fraction;
       bins_.for_each_active_node(grid_, [&](int i) { grid_.velocity_aux[i] = a * grid_.velocity[i]; });
-      mirror_into_ghosts(grid_, bins_.active_range(), grid_.velocity_aux);
+      mirror_into_ghosts(grid_, bins_, grid_.velocity_aux);
       fields.subtract = &grid_.velocity_aux;
       fields.flip_weight = a;
       break;
@@ -581,19 +581,19 @@ void Simulation<Dim>::apply_xpic(const Kernel& kernel) {
     g2p_interpolate(kernel, xpic_previous_, grid_, particles_, bins_.particle_bounds(), xpic_particle_);
     bins_.for_each_active_node(grid_, [&](int i) { xpic_next_[i].setZero(); });
     p2g_mass_weighted(kernel, particles_, xpic_particle_, bins_, grid_, xpic_next_);
-    fold_into_domain(grid_, bins_.active_range(), xpic_next_);
+    fold_into_domain(grid_, bins_, xpic_next_);
     const double scale = static_cast<double>(m - k + 1) / k;
     bins_.for_each_active_node(grid_, [&](int i) {
       const double mass = grid_.mass[i];
       xpic_next_[i] = mass > 0.0 ? Vec<Dim>((scale / mass) * xpic_next_[i]) : Vec<Dim>::Zero();
       v_star[i] += sign * xpic_next_[i];
     });
-    mirror_into_ghosts(grid_, bins_.active_range(), xpic_next_);
+    mirror_into_ghosts(grid_, bins_, xpic_next_);
     std::swap(xpic_previous_, xpic_next_);
     sign = -sign;
   }
   bins_.for_each_active_node(grid_, [&](int i) { v_star[i] = grid_.velocity[i] - v_star[i]; });
-  mirror_into_ghosts(grid_, bins_.active_range(), v_star);
+  mirror_into_ghosts(grid_, bins_, v_star);
 }
 
 // The measures of the state; at the end of a step, the same parallel region also clears the scattered
