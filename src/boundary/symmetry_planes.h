@@ -24,6 +24,7 @@ namespace detail {
 template <class Lines>
 concept ByOwner = requires(const Lines& lines) {
   lines.active_range();
+  lines.node_owner(lines.active_range().lo);
 };
 
 template <int Dim, class Lines>
