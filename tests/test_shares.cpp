@@ -1,16 +1,19 @@
 // The parallel work split: Shares hands out every item exactly once whatever the team's size and takes
 // from a partner as the cores' distance says, the cross-core round trip is measured, the bins' sort and
 // partition stay right as the particles move between builds (and their node passes visit each touched node
-// once), the partition follows the threads' pace, and the walls' fold and mirror of several fields in one
-// pass give the bits of one field at a time, by the bins' line owners the bits of the whole range.
+// once), the coloured tiles reach each node in colour order with no barrier between colours, the partition
+// follows the threads' pace, and the walls' fold and mirror of several fields in one pass give the bits of
+// one field at a time, by the bins' line owners the bits of the whole range.
 #include <omp.h>
 
 #include <algorithm>
 #include <atomic>
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "boundary/symmetry_planes.h"
@@ -235,6 +238,54 @@ TEST_CASE("The bins sort by tile and split the work right as the particles move 
       const std::vector<ks::Vec<2>> positions = random_positions(rng, 3000, lo, hi);
       bins.build(positions, grid);
       check_bins(bins, positions, grid, threads);
+    }
+  }
+}
+
+TEST_CASE("The coloured tiles reach every node colour by colour and one at a time, with a thread held back",
+          "[shares]") {
+  const ks::Grid<2> grid = domain();
+  const int tiles_x = (grid.cells[0] + 3) / 4;
+  std::mt19937_64 rng(5);
+  // Filled everywhere, so the shares border along whole rows of tiles; twice, so the second call's
+  // progress counts follow the first's.
+  const std::vector<ks::Vec<2>> positions = random_positions(rng, 4000, {0.0, 0.0}, {0.4, 0.6});
+  for (const int threads : {2, 3}) {
+    INFO(threads << " threads");
+    const Threads team(threads);
+    ks::ParticleBins<2> bins(grid);
+    bins.build(positions, grid);
+    for (int call = 0; call < 2; ++call) {
+      INFO("call " << call);
+      // Per node: the last tile that reached it and how many tiles are reaching it now.
+      std::vector<std::atomic<int>> last_tile(grid.node_count()), reaching(grid.node_count());
+      for (auto& tile : last_tile) tile.store(-1);
+      std::atomic<int> out_of_order{0}, at_once{0}, tiles_done{0};
+      const auto color_of = [&](int tile) { return (tile % tiles_x & 1) | (tile / tiles_x & 1) << 1; };
+      bins.for_each_tile_colored([&](const std::uint32_t* particles, std::ptrdiff_t count) {
+        const int tile = tile_of(positions[particles[0]], grid);
+        std::vector<int> nodes;
+        for (std::ptrdiff_t k = 0; k < count; ++k) {
+          const ks::IVec<2> cell = (positions[particles[k]] / grid.h).array().floor().cast<int>().matrix();
+          for (int b = -1; b <= 2; ++b)
+            for (int a = -1; a <= 2; ++a) nodes.push_back(grid.index(cell + ks::IVec<2>(a, b)));
+        }
+        std::sort(nodes.begin(), nodes.end());
+        nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+        for (const int i : nodes) {
+          if (reaching[i].fetch_add(1) != 0) at_once.fetch_add(1);
+          const int before = last_tile[i].exchange(tile);
+          if (before >= 0 && color_of(before) >= color_of(tile)) out_of_order.fetch_add(1);
+        }
+        // Thread 1 at a fraction of its partner's speed: with no waits, the partner would run ahead into
+        // the next colour's tiles at the shares' border.
+        if (omp_get_thread_num() == 1) std::this_thread::sleep_for(std::chrono::microseconds(300));
+        for (const int i : nodes) reaching[i].fetch_sub(1);
+        tiles_done.fetch_add(1);
+      });
+      CHECK(tiles_done.load() > 100);
+      CHECK(out_of_order.load() == 0);
+      CHECK(at_once.load() == 0);
     }
   }
 }

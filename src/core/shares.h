@@ -1,5 +1,5 @@
 #pragma once
-// Parallel passes over independent work items (particles, chunks of particles, tiles of one colour): each
+// Parallel passes over independent work items (particles, chunks of particles, node tiles): each
 // thread owns a contiguous share and works through it front to back; a thread done with its own share then
 // takes items its partners have not started. Owning a share keeps each item on the core that touched it in
 // the last pass (the step's passes split alike). A taken item is worked out of the partner's cache and

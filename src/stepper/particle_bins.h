@@ -1,9 +1,9 @@
 #pragma once
 // Particles binned by tiles of 4^d cells, for a deterministic parallel P2G: tiles are coloured by the
 // parity of their coordinates, and tiles of one colour are two tiles apart, so no two of them touch a
-// common node (a particle in cell c touches nodes c-1..c+2 with every kernel). Colours run in a fixed
-// order and each tile's particles in array order, so every node receives its contributions in the same
-// order whatever the thread count: bit-identical results without atomics (ARCHITECTURE.md).
+// common node (a particle in cell c touches nodes c-1..c+2 with every kernel). A node gets its
+// contributions colour by colour, at most one tile's of each, and each tile's particles in array order, so
+// in the same order whatever the thread count: bit-identical results without atomics (ARCHITECTURE.md).
 // The bins also give the node tiles touched this step, so the grid is cleared and updated only there,
 // and the step's partition of the work among the threads: share k is a run of particle tiles holding a
 // part of the particles in proportion to thread k's measured speed (core/share_pace.h), with their
@@ -14,16 +14,19 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "core/fast_floor.h"
 #include "core/share_pace.h"
 #include "core/shares.h"
+#include "core/spin_wait.h"
 #include "state/grid.h"
 
 namespace ks {
@@ -175,39 +178,59 @@ class ParticleBins {
     return (tile_of_.capacity() + order_.capacity()) * sizeof(std::uint32_t);
   }
 
-  // Calls f(particles, count) with the particle indices of every tile, colour by colour, tiles of a
-  // colour in parallel (a tile per call: the caller's particle loop is its own, and inlined). A thread
-  // takes its share's tiles of the colour; the shares are far apart, so threads do not write to the same
-  // cache lines. Any split gives the same result, as tiles of one colour touch disjoint nodes.
+  // Calls f(particles, count) with the particle indices of every tile, colour by colour, in parallel (a
+  // tile per call: the caller's particle loop is its own, and inlined). A thread takes its share's tiles of
+  // each colour, those at the share's edge first (the tiles next to another share's), and moves on to the
+  // next colour without waiting for the team: only an edge tile waits, until every other share is done with
+  // its edge tiles of the colour before. A node two shares touch thus still gets its colours in order, and
+  // a thread a little behind its partner in one colour costs it nothing (a barrier per colour cost ~4 % of
+  // the step with the cores far apart). The shares are far apart, so threads do not write to the same
+  // cache lines.
   // Each thread's time on the tiles and their particles go to its pace (core/share_pace.h): the scatter is
   // the step's largest pass, and the next partition follows the threads' speed in it.
   template <class F>
   void for_each_tile_colored(F&& f) const {
-    std::vector<Shares> shares;
-    shares.reserve(colors);
-    for (int color = 0; color < colors; ++color) shares.emplace_back(color_bounds_[color]);
+    const int shares = static_cast<int>(color_bounds_[0].size()) - 1;
+    if (edge_progress_count_ != shares) {
+      edge_progress_ = std::make_unique<EdgeProgress[]>(shares);
+      edge_progress_count_ = shares;
+      edge_epoch_ = 0;
+    }
+    // Share s's count after its edge tiles of colour c in this call: epoch + c + 1.
+    const std::uint64_t epoch = edge_epoch_;
+    edge_epoch_ += colors;
 #pragma omp parallel
     {
       using WallClock = std::chrono::steady_clock;
       WallClock::duration working{};
       std::int64_t particles = 0;
-      for (int color = 0; color < colors; ++color) {
-        const std::vector<int>& tiles = tiles_by_color_[color];
-        const WallClock::time_point start = WallClock::now();
-        shares[color].run(1, [&](std::ptrdiff_t i, std::ptrdiff_t) {
+      const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+      const auto run_tiles = [&](const std::vector<int>& tiles, std::ptrdiff_t begin, std::ptrdiff_t end) {
+        for (std::ptrdiff_t i = begin; i < end; ++i) {
           const int t = tiles[i];
           const std::ptrdiff_t count = tile_begin_[t + 1] - tile_begin_[t];
           f(order_.data() + tile_begin_[t], count);
           particles += count;
-        });
-        working += WallClock::now() - start;
-        // The next colour waits for this one; after the last, the region's end does.
-        if (color + 1 < colors) {
-#pragma omp barrier
+        }
+      };
+      for (int color = 0; color < colors; ++color) {
+        const std::vector<int>& tiles = tiles_by_color_[color];
+        for (int s = thread; s < shares; s += team) {
+          if (color > 0)
+            wait_until([&] {
+              for (int other = 0; other < shares; ++other)
+                if (other != s && edge_progress_[other].count.load(std::memory_order_acquire) < epoch + color)
+                  return false;
+              return true;
+            });
+          const WallClock::time_point start = WallClock::now();
+          run_tiles(tiles, color_bounds_[color][s], color_edge_end_[color][s]);
+          edge_progress_[s].count.store(epoch + color + 1, std::memory_order_release);
+          run_tiles(tiles, color_edge_end_[color][s], color_bounds_[color][s + 1]);
+          working += WallClock::now() - start;
         }
       }
-      const std::size_t thread = omp_get_thread_num();
-      if (thread < pace_.size()) {
+      if (static_cast<std::size_t>(thread) < pace_.size()) {
         pace_[thread].seconds += std::chrono::duration<double>(working).count();
         pace_[thread].particles += particles;
       }
@@ -327,10 +350,19 @@ class ParticleBins {
       if (k < threads) before += share_fractions_[k];
     }
     for (int color = 0; color < colors; ++color) {
-      const std::vector<int>& tiles = tiles_by_color_[color];
+      std::vector<int>& tiles = tiles_by_color_[color];
       color_bounds_[color].resize(threads + 1);
       for (int k = 0; k <= threads; ++k)
         color_bounds_[color][k] = std::lower_bound(tiles.begin(), tiles.end(), first_tile[k]) - tiles.begin();
+      // Each share's edge tiles to the front of its run of the colour's tiles.
+      color_edge_end_[color].resize(threads);
+      for (int k = 0; k < threads; ++k) {
+        const auto run_begin = tiles.begin() + color_bounds_[color][k];
+        const auto edge_end =
+            std::stable_partition(run_begin, tiles.begin() + color_bounds_[color][k + 1],
+                                  [&](int t) { return at_share_edge(t, first_tile[k], first_tile[k + 1]); });
+        color_edge_end_[color][k] = edge_end - tiles.begin();
+      }
     }
     node_bounds_.resize(threads + 1);
     for (int k = 0; k <= threads; ++k) {
@@ -363,6 +395,39 @@ class ParticleBins {
         node_tile_owner_[active_node_tiles_[i]] = static_cast<std::int16_t>(k);
   }
 
+  // Whether particle tile t of the share of tiles [first, end) touches a node that a tile with particles
+  // of another share touches: one of its neighbours (tiles one apart on every axis) is such a tile.
+  bool at_share_edge(int t, int first, int end) const {
+    // A neighbour's index differs from t's by at most `reach`, so a tile that far inside has none outside.
+    int reach = 0, stride = 1;
+    for (int d = 0; d < Dim; ++d) {
+      reach += stride;
+      stride *= particle_tiles_[d];
+    }
+    if (t - first >= reach && end - 1 - t >= reach) return false;
+    IVec<Dim> tile;
+    for (int d = 0, rest = t; d < Dim; ++d) {
+      tile[d] = rest % particle_tiles_[d];
+      rest /= particle_tiles_[d];
+    }
+    constexpr int neighbours = Dim == 2 ? 9 : 27;
+    for (int k = 0; k < neighbours; ++k) {
+      int rest = k, index = 0;
+      bool inside = true;
+      stride = 1;
+      for (int d = 0; d < Dim; ++d) {
+        const int coordinate = tile[d] + rest % 3 - 1;
+        rest /= 3;
+        inside = inside && coordinate >= 0 && coordinate < particle_tiles_[d];
+        index += coordinate * stride;
+        stride *= particle_tiles_[d];
+      }
+      if (inside && (index < first || index >= end) && tile_begin_[index] != tile_begin_[index + 1])
+        return true;
+    }
+    return false;
+  }
+
   void mark_node_tiles(const IVec<Dim>& tile) {
     constexpr int neighbours = Dim == 2 ? 9 : 27;
     for (int k = 0; k < neighbours; ++k) {
@@ -393,6 +458,14 @@ class ParticleBins {
   // the active node tiles.
   std::vector<std::ptrdiff_t> particle_bounds_, node_bounds_;
   std::array<std::vector<std::ptrdiff_t>, colors> color_bounds_;
+  std::array<std::vector<std::ptrdiff_t>, colors> color_edge_end_;  // per share: where its edge tiles end
+  // How far each share is through the scatter's colours (for_each_tile_colored), a cache line each.
+  struct alignas(64) EdgeProgress {
+    std::atomic<std::uint64_t> count{0};
+  };
+  mutable std::unique_ptr<EdgeProgress[]> edge_progress_;
+  mutable int edge_progress_count_ = 0;
+  mutable std::uint64_t edge_epoch_ = 0;
   // The part of the particles each share gets, and the threads' pace since the last partition (written by
   // the scatter, which only reads the bins otherwise).
   std::vector<double> share_fractions_;
