@@ -1,9 +1,9 @@
 // The parallel work split: Shares hands out every item exactly once whatever the team's size and takes
 // from a partner as the cores' distance says, the cross-core round trip is measured, the bins' sort and
 // partition stay right as the particles move between builds (and their node passes visit each touched node
-// once), the coloured tiles reach each node in colour order with no barrier between colours, the partition
-// follows the threads' pace, and the walls' fold and mirror of several fields in one pass give the bits of
-// one field at a time, by the bins' line owners the bits of the whole range.
+// once), the coloured tiles reach each node in colour order with no barrier between colours, the team
+// barrier holds, the partition follows the threads' pace, and the walls' fold and mirror of several fields
+// in one pass give the bits of one field at a time, by the bins' line owners the bits of the whole range.
 #include <omp.h>
 
 #include <algorithm>
@@ -20,6 +20,7 @@
 #include "core/cross_core.h"
 #include "core/share_pace.h"
 #include "core/shares.h"
+#include "core/team_barrier.h"
 #include "stepper/particle_bins.h"
 
 namespace {
@@ -286,6 +287,35 @@ TEST_CASE("The coloured tiles reach every node colour by colour and one at a tim
       CHECK(tiles_done.load() > 100);
       CHECK(out_of_order.load() == 0);
       CHECK(at_once.load() == 0);
+    }
+  }
+}
+
+TEST_CASE("The team barrier holds every thread until all have arrived, round after round", "[shares]") {
+  for (const int team : {2, 3}) {
+    INFO("team of " << team);
+    const Threads threads(team);
+    for (const int region_team : {team, team + 1}) {  // one more than planned for: libgomp's barrier
+      INFO("region of " << region_team);
+      ks::TeamBarrier barrier;
+      std::vector<std::atomic<int>> round_of(region_team);
+      std::atomic<int> early{0}, members{0};
+#pragma omp parallel num_threads(region_team)
+      {
+        const int thread = omp_get_thread_num();
+        members.fetch_add(1);
+        for (int round = 1; round <= 50; ++round) {
+          // The last thread late each round: a barrier that let the others through would show.
+          if (thread == region_team - 1) std::this_thread::sleep_for(std::chrono::microseconds(100));
+          round_of[thread].store(round);
+          barrier.wait();
+          for (int other = 0; other < region_team; ++other)
+            if (round_of[other].load() != round) early.fetch_add(1);
+          barrier.wait();
+        }
+      }
+      REQUIRE(members.load() == region_team);
+      CHECK(early.load() == 0);
     }
   }
 }

@@ -10,6 +10,7 @@
 // Axes are folded in order, so corner ghosts (images of images) land on the right node.
 #include <omp.h>
 
+#include "core/team_barrier.h"
 #include "state/grid.h"
 
 namespace ks {
@@ -86,24 +87,21 @@ bool near_upper_wall(const Grid<Dim>& grid, const NodeRange<Dim>& range, int axi
 
 // In a parallel region: f(axis, line, lower) for this thread's lines (for_each_line) of each wall that
 // the lines' range reaches, axis by axis in order, one axis done by every thread before the next starts
-// (corner ghosts are images of images); after the last, the region's end is the barrier.
+// (corner ghosts are images of images: the team waits at `barrier`); after the last, the caller places
+// the barrier.
 template <int Dim, class Lines, class F>
-void for_each_wall_line(const Grid<Dim>& grid, const Lines& lines, F&& f) {
+void for_each_wall_line(const Grid<Dim>& grid, const Lines& lines, TeamBarrier& barrier, F&& f) {
   const NodeRange<Dim>& range = range_of<Dim>(lines);
   bool after_an_axis = false;
   for (int axis = 0; axis < Dim; ++axis) {
     const bool lower_wall = near_lower_wall(range, axis);
     const bool upper_wall = near_upper_wall(grid, range, axis);
     if (!lower_wall && !upper_wall) continue;
-    if (after_an_axis) {
-#pragma omp barrier
-    }
+    if (after_an_axis) barrier.wait();
     if (lower_wall) for_each_line(grid, lines, axis, 0, [&](int line) { f(axis, line, true); });
     // The two walls' nodes on a line are apart unless the axis has at most 2 G cells: then the upper wall
     // waits for the lower, as on a line the fold goes in that order.
-    if (lower_wall && upper_wall && grid.cells[axis] <= 2 * Grid<Dim>::ghost_layers) {
-#pragma omp barrier
-    }
+    if (lower_wall && upper_wall && grid.cells[axis] <= 2 * Grid<Dim>::ghost_layers) barrier.wait();
     if (upper_wall)
       for_each_line(grid, lines, axis, grid.cells[axis], [&](int line) { f(axis, line, false); });
     after_an_axis = true;
@@ -146,15 +144,16 @@ void on_wall(Vec<Dim>& value, int axis) {
 }  // namespace detail
 
 // The fold and the mirror run the lines of an axis in parallel and the axes one after the other (a barrier
-// between two), and take several fields in one pass.
+// between two), and take several fields in one pass. The _by_team forms are called by every thread of an
+// enclosing parallel region, with its barrier, and end without one; the others are a region of their own.
 
 // Adds ghost-node contributions onto their mirror nodes (scalars: mass; vectors: momentum, force), on the
 // lines `lines` gives (a NodeRange bounding the nodes that hold anything, or the step's bins).
 template <int Dim, class Lines, class... T>
-void fold_into_domain(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&... fields) {
+void fold_into_domain_by_team(const Grid<Dim>& grid, const Lines& lines, TeamBarrier& barrier,
+                              std::vector<T>&... fields) {
   constexpr int G = Grid<Dim>::ghost_layers;
-#pragma omp parallel
-  detail::for_each_wall_line(grid, lines, [&](int axis, int line, bool lower) {
+  detail::for_each_wall_line(grid, lines, barrier, [&](int axis, int line, bool lower) {
     const int s = grid.stride[axis];
     const int wall = lower ? G : G + grid.cells[axis], inward = lower ? s : -s;
     const auto fold_line = [&](auto& field) {
@@ -166,6 +165,13 @@ void fold_into_domain(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&
   });
 }
 
+template <int Dim, class Lines, class... T>
+void fold_into_domain(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&... fields) {
+  TeamBarrier barrier;
+#pragma omp parallel
+  fold_into_domain_by_team(grid, lines, barrier, fields...);
+}
+
 template <int Dim, class T>
 void fold_into_domain(const Grid<Dim>& grid, std::vector<T>& field) {
   fold_into_domain(grid, grid.all_nodes(), field);
@@ -173,10 +179,10 @@ void fold_into_domain(const Grid<Dim>& grid, std::vector<T>& field) {
 
 // Sets ghost nodes to the mirror image of their interior twins and zeroes normal components on walls.
 template <int Dim, class Lines, class... T>
-void mirror_into_ghosts(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&... fields) {
+void mirror_into_ghosts_by_team(const Grid<Dim>& grid, const Lines& lines, TeamBarrier& barrier,
+                                std::vector<T>&... fields) {
   constexpr int G = Grid<Dim>::ghost_layers;
-#pragma omp parallel
-  detail::for_each_wall_line(grid, lines, [&](int axis, int line, bool lower) {
+  detail::for_each_wall_line(grid, lines, barrier, [&](int axis, int line, bool lower) {
     const int s = grid.stride[axis];
     const int wall = lower ? G : G + grid.cells[axis], inward = lower ? s : -s;
     const auto mirror_line = [&](auto& field) {
@@ -186,6 +192,13 @@ void mirror_into_ghosts(const Grid<Dim>& grid, const Lines& lines, std::vector<T
     };
     (mirror_line(fields), ...);
   });
+}
+
+template <int Dim, class Lines, class... T>
+void mirror_into_ghosts(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&... fields) {
+  TeamBarrier barrier;
+#pragma omp parallel
+  mirror_into_ghosts_by_team(grid, lines, barrier, fields...);
 }
 
 template <int Dim, class T>

@@ -27,6 +27,7 @@
 #include "core/share_pace.h"
 #include "core/shares.h"
 #include "core/spin_wait.h"
+#include "core/team_barrier.h"
 #include "state/grid.h"
 
 namespace ks {
@@ -62,16 +63,17 @@ class ParticleBins {
     tile_of_.resize(n);
     order_.resize(n);
     const double inv_h = 1.0 / grid.h;
+    TeamBarrier barrier;
 #pragma omp parallel
     {
       const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
       // The counts are all zero between builds (each share clears what it used); a new team size starts
       // them afresh.
-#pragma omp single
-      if (share_counts_.size() != static_cast<std::size_t>(threads) * particle_tile_count_) {
+      if (thread == 0 && share_counts_.size() != static_cast<std::size_t>(threads) * particle_tile_count_) {
         share_counts_.assign(static_cast<std::size_t>(threads) * particle_tile_count_, 0u);
         share_tile_range_.resize(threads);
       }
+      barrier.wait();
       std::uint32_t* counts = share_counts_.data() + static_cast<std::size_t>(thread) * particle_tile_count_;
       // The last step's share of the particles, which this thread's core holds; a share per thread, in
       // array order, as the stable sort needs.
@@ -103,9 +105,8 @@ class ParticleBins {
       counts[run_tile] += run;
       if (first < last) lowest = std::min(lowest, tile_of_[first]), highest = std::max(highest, run_tile);
       share_tile_range_[thread] = {lowest, highest};
-#pragma omp barrier
-#pragma omp single
-      {
+      barrier.wait();
+      if (thread == 0) {
         // Tiles below the range start at slot 0 and those above at n; of the entries outside it, only
         // those inside the last build's range can hold anything else.
         std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
@@ -127,6 +128,7 @@ class ParticleBins {
         }
         tile_begin_[particle_tile_count_] = next;
       }
+      barrier.wait();
       const int lo = counted_tiles_[0], hi = counted_tiles_[1];
       // The same by runs: the next free slot of the run's tile stays in a register.
       run_tile = 0;
@@ -188,8 +190,10 @@ class ParticleBins {
   // cache lines.
   // Each thread's time on the tiles and their particles go to its pace (core/share_pace.h): the scatter is
   // the step's largest pass, and the next partition follows the threads' speed in it.
-  template <class F>
-  void for_each_tile_colored(F&& f) const {
+  // `after_all`, a team job (core/team_barrier.h), runs in the same region once the team is done with all
+  // tiles.
+  template <class F, class AfterAll = NoTeamJob>
+  void for_each_tile_colored(F&& f, AfterAll&& after_all = {}) const {
     const int shares = static_cast<int>(color_bounds_[0].size()) - 1;
     if (edge_progress_count_ != shares) {
       edge_progress_ = std::make_unique<EdgeProgress[]>(shares);
@@ -199,6 +203,7 @@ class ParticleBins {
     // Share s's count after its edge tiles of colour c in this call: epoch + c + 1.
     const std::uint64_t epoch = edge_epoch_;
     edge_epoch_ += colors;
+    TeamBarrier barrier;
 #pragma omp parallel
     {
       using WallClock = std::chrono::steady_clock;
@@ -233,6 +238,10 @@ class ParticleBins {
       if (static_cast<std::size_t>(thread) < pace_.size()) {
         pace_[thread].seconds += std::chrono::duration<double>(working).count();
         pace_[thread].particles += particles;
+      }
+      if constexpr (is_team_job<AfterAll>) {
+        barrier.wait();
+        after_all(barrier);
       }
     }
   }

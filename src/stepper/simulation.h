@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/team_barrier.h"
 #include "kernels/stencil.h"
 #include "materials/fluid.h"
 #include "scene/scene.h"
@@ -112,16 +113,16 @@ class Simulation {
   double regular_time_step() const;  // fixed, or from the CFL and viscous limits, before the end-time cut
   template <class Kernel>
   void advance(const Kernel& kernel, double dt);
-  template <P2GFields Fields, class Kernel>
-  void scatter(const Kernel& kernel);
-  template <class Kernel>
-  void scatter_mass_momentum_and_force(const Kernel& kernel);
+  template <P2GFields Fields, class Kernel, class AfterFold = NoTeamJob>
+  void scatter(const Kernel& kernel, AfterFold&& after_fold = {});
+  template <class Kernel, class AfterFold>
+  void scatter_mass_momentum_and_force(const Kernel& kernel, AfterFold&& after_fold);
   template <class Kernel>
   void smooth_pressure(const Kernel& kernel);
   void compute_volume_stress();
   void compute_grid_velocity();
   void apply_grid_forces(double dt);
-  void compute_grid_velocity_and_apply_forces(double dt);
+  void compute_grid_velocity_and_apply_forces_by_team(double dt, TeamBarrier& barrier);
   template <class Kernel>
   G2PFields<Dim> transfer_fields(const Kernel& kernel);
   template <class Kernel>

@@ -359,8 +359,8 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
   const VelocityRule rule = detail::velocity_rule(solver.transfer);
   switch (solver.scheme) {
     case SchemeKind::usl: {
-      scatter_mass_momentum_and_force(kernel);
-      compute_grid_velocity_and_apply_forces(dt);
+      scatter_mass_momentum_and_force(
+          kernel, [&](TeamBarrier& barrier) { compute_grid_velocity_and_apply_forces_by_team(dt, barrier); });
       notify(Stage::after_p2g);
       notify(Stage::after_grid_update);
       G2PFields<Dim> fields = transfer_fields(kernel);
@@ -389,8 +389,8 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
       break;
     }
     case SchemeKind::musl: {
-      scatter_mass_momentum_and_force(kernel);
-      compute_grid_velocity_and_apply_forces(dt);
+      scatter_mass_momentum_and_force(
+          kernel, [&](TeamBarrier& barrier) { compute_grid_velocity_and_apply_forces_by_team(dt, barrier); });
       notify(Stage::after_p2g);
       notify(Stage::after_grid_update);
       G2PFields<Dim> fields = transfer_fields(kernel);
@@ -412,32 +412,40 @@ void Simulation<Dim>::advance(const Kernel& kernel, double dt) {
   }
 }
 
-// P2G of the fields named, with APIC's affine momentum when the transfer is APIC, then the walls' fold.
+// P2G of the fields named, with APIC's affine momentum when the transfer is APIC, then the walls' fold,
+// then the team job `after_fold`, all in one parallel region (core/team_barrier.h).
 template <int Dim>
-template <P2GFields Fields, class Kernel>
-void Simulation<Dim>::scatter(const Kernel& kernel) {
-  if (Fields.momentum && scene_.solver.transfer == TransferKind::apic)
-    p2g<Dim, Kernel, Fields.momentum, Fields>(kernel, particles_, volume_stress_, gravity_, bins_, grid_);
-  else
-    p2g<Dim, Kernel, false, Fields>(kernel, particles_, volume_stress_, gravity_, bins_, grid_);
+template <P2GFields Fields, class Kernel, class AfterFold>
+void Simulation<Dim>::scatter(const Kernel& kernel, AfterFold&& after_fold) {
   // The scattered fields folded in one pass.
-  std::apply(
-      [&](auto&... fields) { fold_into_domain(grid_, bins_, fields...); },
-      std::tuple_cat(detail::tie_if<Fields.mass>(grid_.mass), detail::tie_if<Fields.momentum>(grid_.momentum),
-                     detail::tie_if<Fields.force>(grid_.force)));
+  const auto fold = [&](TeamBarrier& barrier) {
+    std::apply([&](auto&... fields) { fold_into_domain_by_team(grid_, bins_, barrier, fields...); },
+               std::tuple_cat(detail::tie_if<Fields.mass>(grid_.mass),
+                              detail::tie_if<Fields.momentum>(grid_.momentum),
+                              detail::tie_if<Fields.force>(grid_.force)));
+    if constexpr (is_team_job<AfterFold>) {
+      barrier.wait();
+      after_fold(barrier);
+    }
+  };
+  if (Fields.momentum && scene_.solver.transfer == TransferKind::apic)
+    p2g<Dim, Kernel, Fields.momentum, Fields>(kernel, particles_, volume_stress_, gravity_, bins_, grid_,
+                                              fold);
+  else
+    p2g<Dim, Kernel, false, Fields>(kernel, particles_, volume_stress_, gravity_, bins_, grid_, fold);
 }
 
 template <int Dim>
-template <class Kernel>
-void Simulation<Dim>::scatter_mass_momentum_and_force(const Kernel& kernel) {
+template <class Kernel, class AfterFold>
+void Simulation<Dim>::scatter_mass_momentum_and_force(const Kernel& kernel, AfterFold&& after_fold) {
   if (scene_.solver.stabilization == StabilizationKind::pressure_smoothing) {
     scatter<P2GFields{true, true, false}>(kernel);
     smooth_pressure(kernel);
     compute_volume_stress();
-    scatter<P2GFields{false, false, true}>(kernel);
+    scatter<P2GFields{false, false, true}>(kernel, after_fold);
   } else {
     if (!volume_stress_current_) compute_volume_stress();
-    scatter<P2GFields{true, true, true}>(kernel);
+    scatter<P2GFields{true, true, true}>(kernel, after_fold);
   }
 }
 
@@ -520,17 +528,19 @@ void Simulation<Dim>::apply_grid_forces(double dt) {
   mirror_into_ghosts(grid_, bins_, grid_.velocity_new);
 }
 
-// Both of the above in one pass over the nodes (one parallel region fewer per step). The same numbers: the
-// mirror only zeroes wall-normal components, which the second mirror zeroes again, and rewrites ghosts.
+// Both of the above in one pass over the nodes, by every thread of the scatter's region (its own shares'
+// nodes, then the walls' mirror a barrier later). The same numbers: the mirror only zeroes wall-normal
+// components, which the second mirror zeroes again, and rewrites ghosts.
 template <int Dim>
-void Simulation<Dim>::compute_grid_velocity_and_apply_forces(double dt) {
+void Simulation<Dim>::compute_grid_velocity_and_apply_forces_by_team(double dt, TeamBarrier& barrier) {
   const double min_mass = min_acceleration_mass_;
-  bins_.for_each_active_node(grid_, [&](int i) {
+  bins_.for_each_own_active_node(grid_, [&](int i) {
     const double m = grid_.mass[i];
     grid_.velocity[i] = detail::velocity_from_momentum(grid_.momentum[i], m);
     grid_.velocity_new[i] = detail::accelerated_velocity(grid_.velocity[i], grid_.force[i], m, min_mass, dt);
   });
-  mirror_into_ghosts(grid_, bins_, grid_.velocity, grid_.velocity_new);
+  barrier.wait();
+  mirror_into_ghosts_by_team(grid_, bins_, barrier, grid_.velocity, grid_.velocity_new);
 }
 
 // What the velocity update of the G2P reads (transfers/g2p.h): v^{n+1}, and for the FLIP family the

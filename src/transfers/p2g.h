@@ -5,8 +5,10 @@
 //   momentum  p_i = sum_p w_ip m_p (v_p + C_p (x_i - x_p))   (C_p = 0 unless APIC; Jiang et al. 2015, eq. 11)
 //   force     f_i = sum_p (w_ip m_p g - V_p sigma_p grad w_ip)
 // The scatter runs through ParticleBins' coloured tiles: deterministic for any thread count.
+#include <utility>
 #include <vector>
 
+#include "core/team_barrier.h"
 #include "kernels/stencil.h"
 #include "state/grid.h"
 #include "state/particles.h"
@@ -19,28 +21,34 @@ struct P2GFields {
 };
 
 // Calls f(particle, its stencil) for every particle, through ParticleBins' coloured tiles (deterministic
-// for any thread count), each tile's stencils formed a batch ahead of their node loops (StencilsAhead).
-template <int Dim, class Kernel, class F>
+// for any thread count), each tile's stencils formed a batch ahead of their node loops (StencilsAhead);
+// then the team job `after_all` in the same region (ParticleBins::for_each_tile_colored).
+template <int Dim, class Kernel, class F, class AfterAll = NoTeamJob>
 void for_each_stencil_colored(const Kernel& kernel, const Particles<Dim>& particles,
-                              const ParticleBins<Dim>& bins, const Grid<Dim>& grid, F&& f) {
+                              const ParticleBins<Dim>& bins, const Grid<Dim>& grid, F&& f,
+                              AfterAll&& after_all = {}) {
   const double h = grid.h, inv_h = 1.0 / grid.h;
   const IVec<Dim> cells = grid.cells;
-  bins.for_each_tile_colored([&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
-    const auto particle_of = [tile_particles](std::ptrdiff_t k) { return tile_particles[k]; };
-    StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h, cells,
-                                                               particle_of, 0, count);
-    for (std::ptrdiff_t k = 0; k < count; ++k) f(tile_particles[k], stencils[k]);
-  });
+  bins.for_each_tile_colored(
+      [&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
+        const auto particle_of = [tile_particles](std::ptrdiff_t k) { return tile_particles[k]; };
+        StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h,
+                                                                   cells, particle_of, 0, count);
+        for (std::ptrdiff_t k = 0; k < count; ++k) f(tile_particles[k], stencils[k]);
+      },
+      std::forward<AfterAll>(after_all));
 }
 
-template <int Dim, class Kernel, bool Apic, P2GFields Fields>
+// `after_all`: a team job run in the scatter's region once every node has all its contributions.
+template <int Dim, class Kernel, bool Apic, P2GFields Fields, class AfterAll = NoTeamJob>
 void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<Mat<Dim>>& volume_stress,
-         const Vec<Dim>& gravity, const ParticleBins<Dim>& bins, Grid<Dim>& grid) {
+         const Vec<Dim>& gravity, const ParticleBins<Dim>& bins, Grid<Dim>& grid, AfterAll&& after_all = {}) {
   double* const mass_data = grid.mass.data();
   Vec<Dim>* const momentum_data = grid.momentum.data();
   Vec<Dim>* const force_data = grid.force.data();
   for_each_stencil_colored(
-      kernel, particles, bins, grid, [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
+      kernel, particles, bins, grid,
+      [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
         // Local copies of the array addresses: the vector stores below may alias anything (Eigen's SIMD
         // types), and a pointer read through the closure would be reloaded after every node.
         double* const nodal_mass = mass_data;
@@ -92,7 +100,8 @@ void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vecto
                                   if constexpr (Fields.force) nodal_force[i] += w * mg - Vsigma * grad_w;
                                 });
         }
-      });
+      },
+      std::forward<AfterAll>(after_all));
 }
 
 // Scatters a mass-weighted particle field (scalars or vectors): s_i = sum_p w_ip m_p q_p (nodal pressure

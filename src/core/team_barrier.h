@@ -1,0 +1,59 @@
+#pragma once
+// A barrier for the team of a parallel region, and the team jobs that run behind one. With the cores far
+// apart (core/cross_core.h) libgomp's barrier costs ~1.4 us and a parallel region's fork and join ~3 us
+// (measured here, two threads); a step has a dozen of them. This barrier costs one cache line's trip
+// (~0.2 us far): each thread counts its arrivals in a line of its own and waits, spinning a while and then
+// yielding the core (core/spin_wait.h), until every other thread of the team has arrived as often. So
+// passes that follow each other can share one region, a barrier apart, instead of one region each.
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <type_traits>
+
+#include "core/spin_wait.h"
+
+namespace ks {
+
+class TeamBarrier {
+ public:
+  // Made before the region, for a team of up to omp_get_max_threads() threads.
+  TeamBarrier()
+      : slots_(std::max(omp_get_max_threads(), 1)), arrivals_(std::make_unique<Arrivals[]>(slots_)) {}
+
+  // Called by every thread of the region, the same number of times.
+  void wait() {
+    const int team = omp_get_num_threads(), thread = omp_get_thread_num();
+    if (team > slots_) {  // a team larger than the one planned for (num_threads above the maximum)
+#pragma omp barrier
+      return;
+    }
+    std::atomic<std::uint64_t>& mine = arrivals_[thread].count;
+    const std::uint64_t arrived = mine.load(std::memory_order_relaxed) + 1;
+    mine.store(arrived, std::memory_order_release);
+    wait_until([&] {
+      for (int other = 0; other < team; ++other)
+        if (arrivals_[other].count.load(std::memory_order_acquire) < arrived) return false;
+      return true;
+    });
+  }
+
+ private:
+  struct alignas(64) Arrivals {
+    std::atomic<std::uint64_t> count{0};
+  };
+  int slots_;
+  std::unique_ptr<Arrivals[]> arrivals_;
+};
+
+// A job for every thread of a region, after a pass and a barrier (the pass's team waits for each other
+// first), given the region's barrier for its own phases; NoTeamJob when there is none.
+struct NoTeamJob {
+  void operator()(TeamBarrier&) const {}
+};
+template <class Job>
+inline constexpr bool is_team_job = !std::is_same_v<std::remove_cvref_t<Job>, NoTeamJob>;
+
+}  // namespace ks
