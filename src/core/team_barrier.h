@@ -3,7 +3,7 @@
 // apart (core/cross_core.h) libgomp's barrier costs ~1.4 us and a parallel region's fork and join ~3 us
 // (measured here, two threads); a step has a dozen of them. This barrier costs one cache line's trip
 // (~0.2 us far): each thread counts its arrivals in a line of its own and waits, spinning a while and then
-// yielding the core (core/spin_wait.h), until every other thread of the team has arrived as often. So
+// sleeping (core/spin_wait.h), until every other thread of the team has arrived as often. So
 // passes that follow each other can share one region, a barrier apart, instead of one region each.
 #include <omp.h>
 
@@ -21,7 +21,7 @@ class TeamBarrier {
  public:
   // Made before the region, for a team of up to omp_get_max_threads() threads.
   TeamBarrier()
-      : slots_(std::max(omp_get_max_threads(), 1)), arrivals_(std::make_unique<Arrivals[]>(slots_)) {}
+      : slots_(std::max(omp_get_max_threads(), 1)), arrivals_(std::make_unique<ProgressCount[]>(slots_)) {}
 
   // Called by every thread of the region, the same number of times.
   void wait() {
@@ -30,22 +30,16 @@ class TeamBarrier {
 #pragma omp barrier
       return;
     }
-    std::atomic<std::uint64_t>& mine = arrivals_[thread].count;
-    const std::uint64_t arrived = mine.load(std::memory_order_relaxed) + 1;
-    mine.store(arrived, std::memory_order_release);
-    wait_until([&] {
-      for (int other = 0; other < team; ++other)
-        if (arrivals_[other].count.load(std::memory_order_acquire) < arrived) return false;
-      return true;
-    });
+    ProgressCount& mine = arrivals_[thread];
+    const std::uint32_t arrived = mine.value.load(std::memory_order_relaxed) + 1;
+    publish_count(mine, arrived);
+    for (int other = 0; other < team; ++other)
+      if (other != thread) wait_for_count(arrivals_[other], arrived);
   }
 
  private:
-  struct alignas(64) Arrivals {
-    std::atomic<std::uint64_t> count{0};
-  };
   int slots_;
-  std::unique_ptr<Arrivals[]> arrivals_;
+  std::unique_ptr<ProgressCount[]> arrivals_;  // per thread: its arrivals
 };
 
 // A job for every thread of a region, after a pass and a barrier (the pass's team waits for each other

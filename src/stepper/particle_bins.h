@@ -196,12 +196,12 @@ class ParticleBins {
   void for_each_tile_colored(F&& f, AfterAll&& after_all = {}) const {
     const int shares = static_cast<int>(color_bounds_[0].size()) - 1;
     if (edge_progress_count_ != shares) {
-      edge_progress_ = std::make_unique<EdgeProgress[]>(shares);
+      edge_progress_ = std::make_unique<ProgressCount[]>(shares);
       edge_progress_count_ = shares;
       edge_epoch_ = 0;
     }
     // Share s's count after its edge tiles of colour c in this call: epoch + c + 1.
-    const std::uint64_t epoch = edge_epoch_;
+    const std::uint32_t epoch = edge_epoch_;
     edge_epoch_ += colors;
     TeamBarrier barrier;
 #pragma omp parallel
@@ -222,15 +222,11 @@ class ParticleBins {
         const std::vector<int>& tiles = tiles_by_color_[color];
         for (int s = thread; s < shares; s += team) {
           if (color > 0)
-            wait_until([&] {
-              for (int other = 0; other < shares; ++other)
-                if (other != s && edge_progress_[other].count.load(std::memory_order_acquire) < epoch + color)
-                  return false;
-              return true;
-            });
+            for (int other = 0; other < shares; ++other)
+              if (other != s) wait_for_count(edge_progress_[other], epoch + color);
           const WallClock::time_point start = WallClock::now();
           run_tiles(tiles, color_bounds_[color][s], color_edge_end_[color][s]);
-          edge_progress_[s].count.store(epoch + color + 1, std::memory_order_release);
+          publish_count(edge_progress_[s], epoch + color + 1);
           run_tiles(tiles, color_edge_end_[color][s], color_bounds_[color][s + 1]);
           working += WallClock::now() - start;
         }
@@ -468,13 +464,10 @@ class ParticleBins {
   std::vector<std::ptrdiff_t> particle_bounds_, node_bounds_;
   std::array<std::vector<std::ptrdiff_t>, colors> color_bounds_;
   std::array<std::vector<std::ptrdiff_t>, colors> color_edge_end_;  // per share: where its edge tiles end
-  // How far each share is through the scatter's colours (for_each_tile_colored), a cache line each.
-  struct alignas(64) EdgeProgress {
-    std::atomic<std::uint64_t> count{0};
-  };
-  mutable std::unique_ptr<EdgeProgress[]> edge_progress_;
+  // How far each share is through the scatter's colours (for_each_tile_colored).
+  mutable std::unique_ptr<ProgressCount[]> edge_progress_;
   mutable int edge_progress_count_ = 0;
-  mutable std::uint64_t edge_epoch_ = 0;
+  mutable std::uint32_t edge_epoch_ = 0;
   // The part of the particles each share gets, and the threads' pace since the last partition (written by
   // the scatter, which only reads the bins otherwise).
   std::vector<double> share_fractions_;
