@@ -9,7 +9,9 @@
 // part of the particles in proportion to thread k's measured speed (core/share_pace.h), with their
 // positions in the array (the arrays are in tile order) and the node tiles about them. Every pass of the
 // step splits by it, so a thread finds its particles and nodes in its own core's cache from pass to pass
-// (core/shares.h); a thread slowed by the host for a moment gets help.
+// (core/shares.h). In the passes over particles a thread slowed by the host for a moment gets help; the
+// scatter's tiles and the scatter region's node passes have none (their order is kept by progress counts
+// and team barriers), and the partition's next split evens the threads' times out instead.
 #include <omp.h>
 
 #include <algorithm>
