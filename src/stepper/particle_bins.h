@@ -187,9 +187,9 @@ class ParticleBins {
   // each colour, those at the share's edge first (the tiles next to another share's), and moves on to the
   // next colour without waiting for the team: only an edge tile waits, until every other share is done with
   // its edge tiles of the colour before. A node two shares touch thus still gets its colours in order, and
-  // a thread a little behind its partner in one colour costs it nothing (a barrier per colour cost ~4 % of
-  // the step with the cores far apart). The shares are far apart, so threads do not write to the same
-  // cache lines.
+  // a thread a little behind its partner in one colour costs it nothing (with a barrier per colour, two
+  // threads were 2-4 % slower, the cores far apart). The shares are far apart, so threads do not write to
+  // the same cache lines.
   // Each thread's time on the tiles and their particles go to its pace (core/share_pace.h): the scatter is
   // the step's largest pass, and the next partition follows the threads' speed in it.
   // `after_all`, a team job (core/team_barrier.h), runs in the same region once the team is done with all
