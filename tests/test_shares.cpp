@@ -71,6 +71,15 @@ int tile_of(const ks::Vec<2>& x, const ks::Grid<2>& grid) {
   return tile;
 }
 
+// The nodes a particle at x touches with every kernel: those of its cell c, c - 1 .. c + 2 on each axis.
+std::vector<int> stencil_nodes(const ks::Vec<2>& x, const ks::Grid<2>& grid) {
+  const ks::IVec<2> cell = (x / grid.h).array().floor().cast<int>().matrix();
+  std::vector<int> nodes;
+  for (int b = -1; b <= 2; ++b)
+    for (int a = -1; a <= 2; ++a) nodes.push_back(grid.index(cell + ks::IVec<2>(a, b)));
+  return nodes;
+}
+
 // The bins after a build, against a stable sort by tile and the partition's promises.
 void check_bins(const ks::ParticleBins<2>& bins, const std::vector<ks::Vec<2>>& positions,
                 const ks::Grid<2>& grid, int threads) {
@@ -113,12 +122,8 @@ void check_bins(const ks::ParticleBins<2>& bins, const std::vector<ks::Vec<2>>& 
   for (std::size_t p = 0; p < n; ++p) CHECK(particle_visits[p].load() == 1);
   std::vector<std::atomic<int>> node_visits(grid.node_count());
   bins.for_each_active_node(grid, [&](int i) { node_visits[i].fetch_add(1); });
-  for (const ks::Vec<2>& x : positions) {
-    // A particle in cell c touches nodes c - 1 .. c + 2 with every kernel: all visited, once.
-    const ks::IVec<2> cell = (x / grid.h).array().floor().cast<int>().matrix();
-    for (int b = -1; b <= 2; ++b)
-      for (int a = -1; a <= 2; ++a) CHECK(node_visits[grid.index(cell + ks::IVec<2>(a, b))].load() == 1);
-  }
+  for (const ks::Vec<2>& x : positions)  // every node a particle touches visited, once
+    for (const int i : stencil_nodes(x, grid)) CHECK(node_visits[i].load() == 1);
   for (std::size_t i = 0; i < grid.node_count(); ++i) CHECK(node_visits[i].load() <= 1);
 
   // The team's own-share node pass (inside a region, no help) visits the same nodes, once each, also when
@@ -266,11 +271,8 @@ TEST_CASE("The coloured tiles reach every node colour by colour and one at a tim
       bins.for_each_tile_colored([&](const std::uint32_t* particles, std::ptrdiff_t count) {
         const int tile = tile_of(positions[particles[0]], grid);
         std::vector<int> nodes;
-        for (std::ptrdiff_t k = 0; k < count; ++k) {
-          const ks::IVec<2> cell = (positions[particles[k]] / grid.h).array().floor().cast<int>().matrix();
-          for (int b = -1; b <= 2; ++b)
-            for (int a = -1; a <= 2; ++a) nodes.push_back(grid.index(cell + ks::IVec<2>(a, b)));
-        }
+        for (std::ptrdiff_t k = 0; k < count; ++k)
+          for (const int i : stencil_nodes(positions[particles[k]], grid)) nodes.push_back(i);
         std::sort(nodes.begin(), nodes.end());
         nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
         for (const int i : nodes) {
@@ -393,11 +395,8 @@ TEST_CASE(
     // What the particles deposit: values on the nodes their stencils (cells c - 1 .. c + 2) reach.
     ks::Grid<2> by_owner = empty;
     std::vector<int> read_nodes;
-    for (const ks::Vec<2>& x : positions) {
-      const ks::IVec<2> cell = (x / empty.h).array().floor().cast<int>().matrix();
-      for (int b = -1; b <= 2; ++b)
-        for (int a = -1; a <= 2; ++a) read_nodes.push_back(empty.index(cell + ks::IVec<2>(a, b)));
-    }
+    for (const ks::Vec<2>& x : positions)
+      for (const int i : stencil_nodes(x, empty)) read_nodes.push_back(i);
     for (const int i : read_nodes) {
       by_owner.mass[i] = value(rng) + 1.0;
       by_owner.momentum[i] = ks::Vec<2>(value(rng), value(rng));

@@ -10,8 +10,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
-#include <memory>
 #include <type_traits>
+#include <vector>
 
 #include "core/spin_wait.h"
 
@@ -20,13 +20,14 @@ namespace ks {
 class TeamBarrier {
  public:
   // Made before the region, for a team of up to omp_get_max_threads() threads.
-  TeamBarrier()
-      : slots_(std::max(omp_get_max_threads(), 1)), arrivals_(std::make_unique<ProgressCount[]>(slots_)) {}
+  TeamBarrier() : arrivals_(std::max(omp_get_max_threads(), 1)) {}
 
   // Called by every thread of the region, the same number of times.
   void wait() {
     const int team = omp_get_num_threads(), thread = omp_get_thread_num();
-    if (team > slots_) {  // a team larger than the one planned for (num_threads above the maximum)
+    if (team >
+        static_cast<int>(
+            arrivals_.size())) {  // a team larger than the one planned for (num_threads above the maximum)
 #pragma omp barrier
       return;
     }
@@ -38,8 +39,7 @@ class TeamBarrier {
   }
 
  private:
-  int slots_;
-  std::unique_ptr<ProgressCount[]> arrivals_;  // per thread: its arrivals
+  std::vector<ProgressCount> arrivals_;  // per thread: its arrivals
 };
 
 // A job for every thread of a region, after a pass and a barrier (the pass's team waits for each other

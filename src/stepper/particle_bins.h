@@ -21,7 +21,6 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <memory>
 #include <span>
 #include <vector>
 
@@ -197,9 +196,8 @@ class ParticleBins {
   template <class F, class AfterAll = NoTeamJob>
   void for_each_tile_colored(F&& f, AfterAll&& after_all = {}) const {
     const int shares = static_cast<int>(color_bounds_[0].size()) - 1;
-    if (edge_progress_count_ != shares) {
-      edge_progress_ = std::make_unique<ProgressCount[]>(shares);
-      edge_progress_count_ = shares;
+    if (edge_progress_.size() != static_cast<std::size_t>(shares)) {
+      edge_progress_ = std::vector<ProgressCount>(shares);
       edge_epoch_ = 0;
     }
     // Share s's count after its edge tiles of colour c in this call: epoch + c + 1.
@@ -467,8 +465,7 @@ class ParticleBins {
   std::array<std::vector<std::ptrdiff_t>, colors> color_bounds_;
   std::array<std::vector<std::ptrdiff_t>, colors> color_edge_end_;  // per share: where its edge tiles end
   // How far each share is through the scatter's colours (for_each_tile_colored).
-  mutable std::unique_ptr<ProgressCount[]> edge_progress_;
-  mutable int edge_progress_count_ = 0;
+  mutable std::vector<ProgressCount> edge_progress_;
   mutable std::uint32_t edge_epoch_ = 0;
   // The part of the particles each share gets, and the threads' pace since the last partition (written by
   // the scatter, which only reads the bins otherwise).
