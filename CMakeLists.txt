@@ -41,6 +41,8 @@ add_subdirectory(src)
 add_subdirectory(probes)
 add_subdirectory(replay)
 add_subdirectory(reports)
+add_subdirectory(sweep)
+add_subdirectory(check)
 add_subdirectory(bench)
 
 include(CTest)

@@ -11,7 +11,7 @@
 #include <cmath>
 #include <vector>
 
-#include "scene/scene.h"
+#include "engine/scene/scene.h"
 
 namespace ks_bench {
 

@@ -18,8 +18,8 @@
 #include "bench_options.h"
 #include "probes/probe_set.h"
 #include "run/run_case.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 
 namespace {
 

@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "bench_options.h"
-#include "core/cross_core.h"
+#include "engine/executor/cross_core.h"
 #include "plain_loop.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 
 namespace {
 

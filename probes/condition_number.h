@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "core/types.h"
+#include "engine/core/types.h"
 
 namespace ks {
 

@@ -19,12 +19,12 @@
 #include <type_traits>
 #include <vector>
 
-#include "core/fast_floor.h"
-#include "core/gather.h"
+#include "engine/core/fast_floor.h"
+#include "engine/executor/gather.h"
 #include "probes/condition_number.h"
 #include "probes/probe.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 
 namespace ks {
 

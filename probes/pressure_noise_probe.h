@@ -4,7 +4,7 @@
 // the checkerboard index passes `checkerboard_threshold`.
 #include <limits>
 
-#include "analysis/pressure_noise.h"
+#include "engine/analysis/pressure_noise.h"
 #include "probes/probe.h"
 
 namespace ks {

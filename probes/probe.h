@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "analysis/scene_scales.h"
-#include "stepper/simulation.h"
-#include "stepper/stage_observer.h"
+#include "engine/analysis/scene_scales.h"
+#include "engine/simulation/simulation.h"
+#include "engine/simulation/stage_observer.h"
 
 namespace ks {
 

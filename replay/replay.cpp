@@ -6,14 +6,15 @@
 #include <map>
 #include <sstream>
 
-#include "core/errors.h"
+#include "engine/core/errors.h"
+#include "io/io_error.h"
 #include "io/checkpoint_hdf5.h"
 #include "io/summary.h"
 #include "probes/probe.h"
 #include "replay/stage_hashes.h"
 #include "replay/trace.h"
 #include "run/run_case.h"
-#include "scene/scene.h"
+#include "engine/scene/scene.h"
 
 namespace ks {
 namespace {

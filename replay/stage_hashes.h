@@ -7,9 +7,9 @@
 #include <map>
 #include <optional>
 
-#include "core/state_hash.h"
-#include "stepper/simulation.h"
-#include "stepper/stage_observer.h"
+#include "engine/state/state_hash.h"
+#include "engine/simulation/simulation.h"
+#include "engine/simulation/stage_observer.h"
 
 namespace ks {
 

@@ -26,11 +26,11 @@
 #include <string>
 #include <vector>
 
-#include "core/fast_floor.h"
-#include "kernels/stencil.h"
-#include "materials/newtonian_viscosity.h"
-#include "stepper/simulation.h"
-#include "stepper/stage_observer.h"
+#include "engine/core/fast_floor.h"
+#include "engine/kernels/stencil.h"
+#include "engine/materials/newtonian_viscosity.h"
+#include "engine/simulation/simulation.h"
+#include "engine/simulation/stage_observer.h"
 
 namespace ks {
 

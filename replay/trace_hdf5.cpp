@@ -3,7 +3,7 @@
 #include <H5Cpp.h>
 #include <fmt/format.h>
 
-#include "core/errors.h"
+#include "io/io_error.h"
 #include "io/hdf5_attributes.h"
 #include "replay/trace.h"
 

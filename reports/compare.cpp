@@ -12,7 +12,7 @@
 #include <set>
 #include <tuple>
 
-#include "core/errors.h"
+#include "io/io_error.h"
 #include "io/summary.h"
 #include "reports/metric_table.h"
 #include "reports/python_plots.h"

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/errors.h"
+#include "io/io_error.h"
 
 namespace ks {
 

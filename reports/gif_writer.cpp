@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "core/errors.h"
+#include "io/io_error.h"
 
 namespace ks {
 

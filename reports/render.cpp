@@ -8,15 +8,15 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "analysis/hydrostatic.h"
-#include "core/errors.h"
+#include "engine/analysis/hydrostatic.h"
+#include "io/io_error.h"
 #include "io/frames_hdf5.h"
 #include "reports/frame_picture.h"
 #include "reports/gif_writer.h"
 #include "reports/python_plots.h"
 #include "reports/report_error.h"
 #include "reports/run_folders.h"
-#include "run/run_case.h"
+#include "engine/scene/scene_description.h"
 
 namespace ks {
 

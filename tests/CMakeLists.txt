@@ -25,7 +25,7 @@ add_executable(kickscope_tests
   test_check.cpp
   test_shares.cpp
 )
-target_link_libraries(kickscope_tests PRIVATE kickscope_replay kickscope_reports kickscope_sweep kickscope_check
+target_link_libraries(kickscope_tests PRIVATE kickscope_run kickscope_replay kickscope_reports kickscope_sweep kickscope_check
                       Catch2::Catch2)
 target_compile_definitions(kickscope_tests PRIVATE
   KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KICKSCOPE_BINARY="$<TARGET_FILE:kickscope>"

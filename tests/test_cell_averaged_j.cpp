@@ -7,8 +7,8 @@
 #include <functional>
 #include <vector>
 
-#include "materials/power_law_eos.h"
-#include "stepper/cell_averaged_j.h"
+#include "engine/materials/power_law_eos.h"
+#include "engine/stages/cell_averaged_j.h"
 
 namespace {
 

@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "core/errors.h"
-#include "reports/check.h"
+#include "engine/core/errors.h"
+#include "check/check.h"
 #include "support.h"
 
 namespace fs = std::filesystem;

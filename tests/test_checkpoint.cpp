@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "core/errors.h"
-#include "core/state_hash.h"
+#include "io/io_error.h"
+#include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
 #include "run/run_case.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 #include "support.h"
 
 namespace {

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "analysis/oscillation_period.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/analysis/oscillation_period.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 #include "support.h"
 
 namespace {

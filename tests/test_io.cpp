@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "core/errors.h"
+#include "io/io_error.h"
 #include "io/frames_hdf5.h"
 #include "io/series_csv.h"
 

@@ -11,8 +11,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "kernels/stencil.h"
-#include "state/grid.h"
+#include "engine/kernels/stencil.h"
+#include "engine/state/grid.h"
 
 namespace {
 

@@ -14,7 +14,7 @@
 #include "probes/probe_set.h"
 #include "replay/replay.h"
 #include "run/run_case.h"
-#include "scene/scene.h"
+#include "engine/scene/scene.h"
 #include "support.h"
 
 namespace {

@@ -9,7 +9,7 @@
 #include <variant>
 #include <vector>
 
-#include "materials/fluid.h"
+#include "engine/materials/fluid.h"
 
 namespace {
 

@@ -9,12 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "analysis/pressure_noise.h"
-#include "core/errors.h"
+#include "engine/analysis/pressure_noise.h"
+#include "engine/core/errors.h"
 #include "run/run_case.h"
 #include "run/run_metrics.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 #include "support.h"
 
 namespace {

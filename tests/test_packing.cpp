@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "kernels/stencil.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/kernels/stencil.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 #include "support.h"
 
 namespace {

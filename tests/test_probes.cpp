@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "core/errors.h"
+#include "engine/core/errors.h"
 #include "probes/condition_number.h"
 #include "probes/probe_set.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 #include "support.h"
 
 namespace {

@@ -14,7 +14,7 @@
 #include "reports/render.h"
 #include "reports/report_error.h"
 #include "run/run_case.h"
-#include "scene/scene.h"
+#include "engine/scene/scene.h"
 #include "support.h"
 
 namespace fs = std::filesystem;

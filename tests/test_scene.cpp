@@ -2,8 +2,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "core/errors.h"
-#include "scene/scene.h"
+#include "engine/core/errors.h"
+#include "engine/scene/scene.h"
 
 using nlohmann::json;
 

@@ -16,12 +16,12 @@
 #include <thread>
 #include <vector>
 
-#include "boundary/symmetry_planes.h"
-#include "core/cross_core.h"
-#include "core/share_pace.h"
-#include "core/shares.h"
-#include "core/team_barrier.h"
-#include "stepper/particle_bins.h"
+#include "engine/boundary/symmetry_planes.h"
+#include "engine/executor/cross_core.h"
+#include "engine/executor/share_pace.h"
+#include "engine/executor/shares.h"
+#include "engine/executor/team_barrier.h"
+#include "engine/executor/particle_bins.h"
 
 namespace {
 

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "analysis/hydrostatic.h"
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/analysis/hydrostatic.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 #include "support.h"
 
 namespace {

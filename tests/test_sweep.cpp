@@ -17,9 +17,9 @@
 #include <thread>
 #include <vector>
 
-#include "core/errors.h"
-#include "reports/sweep/sweep_index.h"
-#include "reports/sweep/sweep_matrix.h"
+#include "engine/core/errors.h"
+#include "sweep/sweep_index.h"
+#include "sweep/sweep_matrix.h"
 #include "run/run_case.h"
 #include "support.h"
 

@@ -4,8 +4,8 @@
 #include <catch2/catch.hpp>
 #include <vector>
 
-#include "scene/scene.h"
-#include "stepper/simulation.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
 #include "support.h"
 
 TEST_CASE("the last two steps share what is left of less than two steps before the end time", "[stepper]") {

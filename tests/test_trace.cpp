@@ -11,7 +11,7 @@
 #include "replay/stage_hashes.h"
 #include "replay/trace.h"
 #include "run/run_case.h"
-#include "scene/scene.h"
+#include "engine/scene/scene.h"
 #include "support.h"
 
 namespace fs = std::filesystem;

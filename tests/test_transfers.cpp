@@ -11,13 +11,13 @@
 #include <utility>
 #include <vector>
 
-#include "boundary/symmetry_planes.h"
-#include "kernels/stencil.h"
-#include "state/grid.h"
-#include "state/particles.h"
-#include "stepper/particle_bins.h"
-#include "transfers/g2p.h"
-#include "transfers/p2g.h"
+#include "engine/boundary/symmetry_planes.h"
+#include "engine/kernels/stencil.h"
+#include "engine/state/grid.h"
+#include "engine/state/particles.h"
+#include "engine/executor/particle_bins.h"
+#include "engine/transfers/g2p.h"
+#include "engine/transfers/p2g.h"
 
 namespace {
 

@@ -9,13 +9,14 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "core/errors.h"
+#include "engine/core/errors.h"
+#include "io/io_error.h"
 #include "replay/replay.h"
-#include "reports/check.h"
+#include "check/check.h"
 #include "reports/compare.h"
 #include "reports/render.h"
 #include "reports/report_error.h"
-#include "reports/sweep/sweep.h"
+#include "sweep/sweep.h"
 #include "run/run_case.h"
 
 namespace {

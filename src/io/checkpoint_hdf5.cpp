@@ -9,8 +9,8 @@
 #include <system_error>
 #include <type_traits>
 
-#include "core/errors.h"
-#include "core/state_hash.h"
+#include "io/io_error.h"
+#include "engine/state/state_hash.h"
 #include "io/hdf5_attributes.h"
 
 namespace ks {

@@ -11,7 +11,7 @@
 #include <string_view>
 #include <system_error>
 
-#include "core/errors.h"
+#include "io/io_error.h"
 #include "io/hdf5_attributes.h"
 
 namespace ks {

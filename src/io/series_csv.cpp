@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/errors.h"
+#include "io/io_error.h"
 
 namespace ks {
 

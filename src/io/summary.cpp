@@ -3,7 +3,7 @@
 #include <fstream>
 #include <system_error>
 
-#include "core/errors.h"
+#include "io/io_error.h"
 
 namespace ks {
 

@@ -10,15 +10,16 @@
 #include <memory>
 #include <optional>
 
-#include "core/errors.h"
-#include "core/state_hash.h"
+#include "io/io_error.h"
+#include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
 #include "io/frames_hdf5.h"
 #include "io/series_csv.h"
 #include "io/summary.h"
 #include "probes/probe_set.h"
+#include "engine/scene/scene_description.h"
 #include "run/run_metrics.h"
-#include "stepper/simulation.h"
+#include "engine/simulation/simulation.h"
 
 namespace ks {
 
@@ -342,14 +343,6 @@ nlohmann::json run_dimension(const Scene& scene, const RunOptions& options, cons
   return summary;
 }
 
-std::string si(double value, const char* unit) {
-  const double magnitude = std::abs(value);
-  if (magnitude >= 1e9) return fmt::format("{:.3g} G{}", value / 1e9, unit);
-  if (magnitude >= 1e6) return fmt::format("{:.3g} M{}", value / 1e6, unit);
-  if (magnitude >= 1e3) return fmt::format("{:.3g} k{}", value / 1e3, unit);
-  return fmt::format("{:.3g} {}", value, unit);
-}
-
 }  // namespace
 
 std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_dir,
@@ -389,21 +382,6 @@ RunOutcome run_case(const Scene& scene, const RunOptions& options) {
   return scene.dimension == 3 ? run_scene<3>(scene, options, {}) : run_scene<2>(scene, options, {});
 }
 
-std::string describe_solver(const nlohmann::json& scene) {
-  const nlohmann::json& solver = scene["solver"];
-  return fmt::format("{} / {} / {} / deformation {} / stabilization {} / dt {} ({} wave speed)",
-                     solver["kernel"].get<std::string>(), solver["transfer"].get<std::string>(),
-                     solver["scheme"].get<std::string>(), solver["deformation"].get<std::string>(),
-                     solver["stabilization"].get<std::string>(), solver["dt"].dump(),
-                     solver["wave_speed"].get<std::string>());
-}
-
-std::string describe_material(const nlohmann::json& scene) {
-  const nlohmann::json& material = scene["materials"].begin().value();
-  return fmt::format("{} EOS, K = {}, viscosity {} Pa s", material["eos"].get<std::string>(),
-                     si(material["K"].get<double>(), "Pa"), material["viscosity"].get<double>());
-}
-
 std::string format_summary(const nlohmann::json& s, const std::filesystem::path& out_dir) {
   const nlohmann::json& scene = s["scene"];
   const nlohmann::json& m = s["metrics"];
@@ -416,7 +394,7 @@ std::string format_summary(const nlohmann::json& s, const std::filesystem::path&
                       s["time"].get<double>(), s["steps"].get<long long>(),
                       s.contains("reason") ? ": " + s["reason"].get<std::string>() : "");
   text += fmt::format("  speed       {:.2f} s wall, {} particle-steps/s on {} thread(s)\n",
-                      s["wall_seconds"].get<double>(), si(s["particle_steps_per_second"].get<double>(), ""),
+                      s["wall_seconds"].get<double>(), with_si_prefix(s["particle_steps_per_second"].get<double>(), ""),
                       s["threads"].get<int>());
   text += fmt::format(
       "  energy      kinetic {:.4g} J, gravitational {:.4g} J, stored {:.4g} J, dissipated {:.4g} J\n",
@@ -436,7 +414,7 @@ std::string format_summary(const nlohmann::json& s, const std::filesystem::path&
   };
   text += fmt::format("  metrics     survived {:.4g} s, energy budget error {}, peak memory {}\n",
                       m["time_survived"].get<double>(), number_or_dash(m["energy_budget_error"]),
-                      si(m["peak_memory_bytes"].get<double>(), "B"));
+                      with_si_prefix(m["peak_memory_bytes"].get<double>(), "B"));
   text += fmt::format(
       "  late 10 %   hydrostatic error {} (dynamic column weight {}), checkerboard {}, packing over-fill {}\n",
       number_or_dash(m["hydrostatic_error_late"]), number_or_dash(m["hydrostatic_error_dynamic_late"]),

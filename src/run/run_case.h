@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "scene/scene.h"
-#include "stepper/stage_observer.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/stage_observer.h"
 
 namespace ks {
 
@@ -50,11 +50,6 @@ std::filesystem::path newest_usable_checkpoint(
     std::int64_t at_most = std::numeric_limits<std::int64_t>::max());
 // The resolved scene a checkpoint was written by.
 nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint);
-
-// One line each for the variant a resolved scene runs (its solver block) and its (first) material, as the
-// run's summary and the rendered pictures show them.
-std::string describe_solver(const nlohmann::json& scene);
-std::string describe_material(const nlohmann::json& scene);
 
 // The one-screen human summary printed at the end of `kickscope run`.
 std::string format_summary(const nlohmann::json& summary, const std::filesystem::path& out_dir);

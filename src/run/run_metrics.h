@@ -10,11 +10,11 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "analysis/oscillation_period.h"
-#include "analysis/pressure_noise.h"
-#include "analysis/scene_scales.h"
-#include "analysis/surge_front.h"
-#include "stepper/simulation.h"
+#include "engine/analysis/oscillation_period.h"
+#include "engine/analysis/pressure_noise.h"
+#include "engine/analysis/scene_scales.h"
+#include "engine/analysis/surge_front.h"
+#include "engine/simulation/simulation.h"
 
 namespace ks {
 

@@ -1,0 +1,32 @@
+#pragma once
+// A barotropic fluid: sigma = -P(J) I + s(grad v), the EOS chosen once per run (a variant, never a
+// per-particle branch). Scene: materials.NAME.{density, eos, K, gamma, C, viscosity}.
+#include <variant>
+
+#include "engine/materials/bulk_viscosity.h"
+#include "engine/materials/newtonian_viscosity.h"
+#include "engine/materials/power_law_eos.h"
+#include "engine/materials/tait_eos.h"
+#include "engine/scene/scene.h"
+
+namespace ks {
+
+using AnyEos = std::variant<PowerLawEos, TaitEos>;
+
+inline AnyEos make_eos(const MaterialSpec& spec) {
+  if (spec.eos == EosKind::tait) return TaitEos(spec.K, spec.C);
+  return PowerLawEos(spec.K, spec.gamma);
+}
+
+// V_p sigma_p = J V0 (-P I + 2 mu dev(sym L) + mu_b tr(L) I): the pressure, the Newtonian viscous stress
+// and the artificial bulk viscosity (materials/bulk_viscosity.h); a zero mu or mu_b leaves its term out.
+template <int Dim>
+Mat<Dim> fluid_volume_stress(double pressure, double J, double V0, const Mat<Dim>* velocity_gradient,
+                             double mu, double mu_b) {
+  Mat<Dim> sigma = -pressure * Mat<Dim>::Identity();
+  if (mu > 0.0) sigma += viscous_stress(*velocity_gradient, mu);
+  if (mu_b > 0.0) sigma += bulk_viscous_stress(*velocity_gradient, mu_b);
+  return (J * V0) * sigma;
+}
+
+}  // namespace ks

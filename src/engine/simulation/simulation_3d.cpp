@@ -1,0 +1,5 @@
+#include "engine/simulation/simulation_impl.h"
+
+namespace ks {
+template class Simulation<3>;
+}  // namespace ks

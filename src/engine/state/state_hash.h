@@ -1,0 +1,72 @@
+#pragma once
+// The state hash: 64-bit xxHash3 over the bytes of every particle array and the clock. Recorded every
+// step; a replay or a restart must reproduce it bit for bit.
+// It is a tree of two levels, so that the threads share the work (a single stream over the reference
+// case's 0.8 MB took ~40 us a step, serial, a tenth of a two-thread step): the particles go in blocks of
+// `hash_block_particles`, each block's bytes of each array are hashed on their own, in parallel, and one
+// xxHash3 runs over those digests (block by block, the arrays in their fixed order) and the clock. The
+// blocks do not depend on the thread count, so neither does the hash.
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/state/clock.h"
+#include "engine/state/particles.h"
+
+namespace ks {
+
+class StateHasher {
+ public:
+  StateHasher();
+  ~StateHasher();
+  StateHasher(const StateHasher&) = delete;
+  StateHasher& operator=(const StateHasher&) = delete;
+  void update(const void* data, std::size_t bytes);
+  std::uint64_t digest() const;
+
+ private:
+  void* state_;  // XXH3_state_t, kept out of this header
+};
+
+// xxHash3 (64 bits) of one run of bytes.
+std::uint64_t hash_bytes(const void* data, std::size_t bytes);
+
+inline constexpr std::size_t hash_block_particles = 512;
+
+template <int Dim>
+std::uint64_t hash_state(const Particles<Dim>& particles, const Clock& clock) {
+  struct Array {
+    const std::byte* data;
+    std::size_t bytes_per_particle;
+  };
+  const std::size_t n = particles.size();
+  std::vector<Array> arrays;
+  particles.for_each_array([&](const char*, const void* data, std::size_t bytes) {
+    arrays.push_back({static_cast<const std::byte*>(data), bytes / n});
+  });
+  const std::ptrdiff_t blocks =
+      static_cast<std::ptrdiff_t>((n + hash_block_particles - 1) / hash_block_particles);
+  std::vector<std::uint64_t> digests(blocks * arrays.size());
+  // A static split of the blocks: on two threads each hashes about the particles its core holds.
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t b = 0; b < blocks; ++b) {
+    const std::size_t first = b * hash_block_particles;
+    const std::size_t count = std::min(hash_block_particles, n - first);
+    for (std::size_t a = 0; a < arrays.size(); ++a)
+      digests[b * arrays.size() + a] = hash_bytes(arrays[a].data + first * arrays[a].bytes_per_particle,
+                                                  count * arrays[a].bytes_per_particle);
+  }
+  StateHasher hasher;
+  hasher.update(digests.data(), digests.size() * sizeof(std::uint64_t));
+  hasher.update(&clock.time, sizeof clock.time);
+  hasher.update(&clock.step, sizeof clock.step);
+  hasher.update(&clock.last_dt, sizeof clock.last_dt);
+  return hasher.digest();
+}
+
+// 16 lower-case hex digits.
+std::string hash_hex(std::uint64_t hash);
+
+}  // namespace ks

@@ -1,0 +1,131 @@
+#pragma once
+// Particle-to-grid transfers. One function, instantiated per kernel and per set of fields the scheme
+// needs at this stage (mass, momentum, force), so the scheme chooses once per stage.
+//   mass      m_i = sum_p w_ip m_p
+//   momentum  p_i = sum_p w_ip m_p (v_p + C_p (x_i - x_p))   (C_p = 0 unless APIC; Jiang et al. 2015, eq. 11)
+//   force     f_i = sum_p (w_ip m_p g - V_p sigma_p grad w_ip)
+// The scatter runs through ParticleBins' coloured tiles: deterministic for any thread count.
+#include <utility>
+#include <vector>
+
+#include "engine/executor/team_barrier.h"
+#include "engine/kernels/stencil.h"
+#include "engine/state/grid.h"
+#include "engine/state/particles.h"
+#include "engine/executor/particle_bins.h"
+
+namespace ks {
+
+struct P2GFields {
+  bool mass, momentum, force;
+};
+
+// Calls f(particle, its stencil) for every particle, through ParticleBins' coloured tiles (deterministic
+// for any thread count), each tile's stencils formed a batch ahead of their node loops (StencilsAhead);
+// then the team job `after_all` in the same region (ParticleBins::for_each_tile_colored).
+template <int Dim, class Kernel, class F, class AfterAll = NoTeamJob>
+void for_each_stencil_colored(const Kernel& kernel, const Particles<Dim>& particles,
+                              const ParticleBins<Dim>& bins, const Grid<Dim>& grid, F&& f,
+                              AfterAll&& after_all = {}) {
+  const double h = grid.h, inv_h = 1.0 / grid.h;
+  const IVec<Dim> cells = grid.cells;
+  bins.for_each_tile_colored(
+      [&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
+        const auto particle_of = [tile_particles](std::ptrdiff_t k) { return tile_particles[k]; };
+        StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h,
+                                                                   cells, particle_of, 0, count);
+        for (std::ptrdiff_t k = 0; k < count; ++k) f(tile_particles[k], stencils[k]);
+      },
+      std::forward<AfterAll>(after_all));
+}
+
+// `after_all`: a team job run in the scatter's region once every node has all its contributions.
+template <int Dim, class Kernel, bool Apic, P2GFields Fields, class AfterAll = NoTeamJob>
+void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<Mat<Dim>>& volume_stress,
+         const Vec<Dim>& gravity, const ParticleBins<Dim>& bins, Grid<Dim>& grid, AfterAll&& after_all = {}) {
+  double* const mass_data = grid.mass.data();
+  Vec<Dim>* const momentum_data = grid.momentum.data();
+  Vec<Dim>* const force_data = grid.force.data();
+  for_each_stencil_colored(
+      kernel, particles, bins, grid,
+      [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
+        // Local copies of the array addresses: the vector stores below may alias anything (Eigen's SIMD
+        // types), and a pointer read through the closure would be reloaded after every node.
+        double* const nodal_mass = mass_data;
+        Vec<Dim>* const nodal_momentum = momentum_data;
+        Vec<Dim>* const nodal_force = force_data;
+        const int base = grid.index(stencil.base);
+        const int row_stride = grid.stride[1];
+        const double m = particles.mass[p];
+        const Vec<Dim> mv = m * particles.velocity[p];
+        const Vec<Dim> mg = m * gravity;
+        Mat<Dim> mC = Mat<Dim>::Zero(), Vsigma = Mat<Dim>::Zero();
+        if constexpr (Apic) mC = m * particles.affine[p];
+        if constexpr (Fields.force) Vsigma = volume_stress[p];
+        if constexpr (Dim == 2) {
+          // The tensor product factored by axis: per-row terms are formed once, so a node costs a few
+          // vector updates (this loop is most of the step's cost).
+          constexpr int N = Kernel::support;
+          Vec<2> affine_x[N];
+          if constexpr (Apic)
+            for (int a = 0; a < N; ++a) affine_x[a] = mC.col(0) * stencil.dist[0][a];
+          for (int b = 0; b < N; ++b) {
+            const double wb = stencil.w[1][b];
+            Vec<2> momentum_b = mv;
+            if constexpr (Apic) momentum_b += mC.col(1) * stencil.dist[1][b];
+            // -V sigma grad w with grad w = (dw_a w_b, w_a dw_b): the row's factors w_b, dw_b go in here.
+            const Vec<2> stress_x = Vsigma.col(0) * wb;
+            const Vec<2> stress_y = Vsigma.col(1) * stencil.dw[1][b];
+            const int row = base + b * row_stride;
+            for (int a = 0; a < N; ++a) {
+              const int i = row + a;
+              const double w = stencil.w[0][a] * wb;
+              if constexpr (Fields.mass) nodal_mass[i] += w * m;
+              if constexpr (Fields.momentum) {
+                if constexpr (Apic)
+                  nodal_momentum[i] += w * (momentum_b + affine_x[a]);
+                else
+                  nodal_momentum[i] += w * momentum_b;
+              }
+              if constexpr (Fields.force)
+                nodal_force[i] += w * mg - (stress_x * stencil.dw[0][a] + stress_y * stencil.w[0][a]);
+            }
+          }
+        } else {
+          stencil.for_each_node(grid.stride,
+                                [&](int offset, double w, const Vec<Dim>& grad_w, const Vec<Dim>& dx) {
+                                  const int i = base + offset;
+                                  if constexpr (Fields.mass) nodal_mass[i] += w * m;
+                                  if constexpr (Fields.momentum) nodal_momentum[i] += w * (mv + mC * dx);
+                                  if constexpr (Fields.force) nodal_force[i] += w * mg - Vsigma * grad_w;
+                                });
+        }
+      },
+      std::forward<AfterAll>(after_all));
+}
+
+// Scatters a mass-weighted particle field (scalars or vectors): s_i = sum_p w_ip m_p q_p (nodal pressure
+// smoothing, XPIC's S+ S products).
+template <int Dim, class Kernel, class T>
+void p2g_mass_weighted(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<T>& q,
+                       const ParticleBins<Dim>& bins, const Grid<Dim>& grid, std::vector<T>& nodal) {
+  for_each_stencil_colored(
+      kernel, particles, bins, grid, [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
+        T* const nodal_data = nodal.data();  // a local copy: the stores may alias the vector's pointer
+        const int base = grid.index(stencil.base);
+        const T mq = particles.mass[p] * q[p];
+        if constexpr (Dim == 2) {
+          for (int b = 0; b < Kernel::support; ++b) {
+            const int row = base + b * grid.stride[1];
+            for (int a = 0; a < Kernel::support; ++a)
+              nodal_data[row + a] += (stencil.w[0][a] * stencil.w[1][b]) * mq;
+          }
+        } else {
+          stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
+            nodal_data[base + offset] += w * mq;
+          });
+        }
+      });
+}
+
+}  // namespace ks

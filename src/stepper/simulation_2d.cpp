@@ -1,5 +1,0 @@
-#include "stepper/simulation_impl.h"
-
-namespace ks {
-template class Simulation<2>;
-}  // namespace ks

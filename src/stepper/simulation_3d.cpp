@@ -1,5 +1,0 @@
-#include "stepper/simulation_impl.h"
-
-namespace ks {
-template class Simulation<3>;
-}  // namespace ks
