@@ -12,11 +12,11 @@ class CflProbe final : public Probe<Dim> {
   explicit CflProbe(const ProbesSpec::Cfl& spec) : spec_(spec) {}
 
   const char* name() const override { return "cfl"; }
-  bool watches(Stage stage) const override { return stage == Stage::end_of_step; }
+  bool watches(StepPoint stage) const override { return stage == StepPoint::end_of_step; }
   std::vector<std::string> columns() const override { return {}; }
   void append_values(std::vector<double>&) const override {}
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     const double cfl = sim.effective_cfl();
     if (alarm_.crossed(cfl, spec_.threshold, sim.clock().step)) {
       Event e = event_at(stage, sim, name(), "cfl_effective");

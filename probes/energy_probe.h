@@ -30,8 +30,8 @@ class EnergyProbe final : public Probe<Dim> {
   }
 
   const char* name() const override { return "energy"; }
-  bool watches(Stage stage) const override {
-    return stage == Stage::end_of_step || stage == Stage::after_p2g || stage == Stage::after_grid_update;
+  bool watches(StepPoint stage) const override {
+    return stage == StepPoint::end_of_step || stage == StepPoint::after_grid_update;
   }
   std::vector<std::string> columns() const override {
     return {"budget_residual", "window_rise", "residual_transfers", "residual_rest"};
@@ -47,12 +47,9 @@ class EnergyProbe final : public Probe<Dim> {
   double rise_threshold() const { return spec_.rise_fraction; }
   double residual_transfers() const { return residual_transfers_; }
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
-    if (stage == Stage::after_p2g) {  // the measures are still the start of the step's
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
+    if (stage == StepPoint::after_grid_update) {  // the measures are still the start of the step's
       residual_transfers_ += grid_kinetic_energy(sim, sim.grid().velocity) - sim.measures().kinetic_energy;
-      return;
-    }
-    if (stage == Stage::after_grid_update) {
       updated_grid_kinetic_ = grid_kinetic_energy(sim, sim.grid().velocity_new);
       return;
     }

@@ -16,14 +16,14 @@ class FConditionProbe final : public Probe<Dim> {
 
   const char* name() const override { return "f_condition"; }
   ObservedFields needs() const override { return {.deformation_gradient = true}; }
-  bool watches(Stage stage) const override { return stage == Stage::end_of_step; }
+  bool watches(StepPoint stage) const override { return stage == StepPoint::end_of_step; }
   std::vector<std::string> columns() const override { return {"max", "p99"}; }
   void append_values(std::vector<double>& row) const override {
     row.push_back(max_);
     row.push_back(p99_);
   }
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     if (!scan_.history_step(sim.clock().step)) return;
     max_ = scan_.totals.condition.value;
     sorted_.assign(scan_.condition.begin(), scan_.condition.end());

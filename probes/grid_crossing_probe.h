@@ -39,7 +39,7 @@ class GridCrossingProbe final : public Probe<Dim> {
   }
 
   const char* name() const override { return "grid_crossing"; }
-  bool watches(Stage stage) const override { return stage == Stage::end_of_step; }
+  bool watches(StepPoint stage) const override { return stage == StepPoint::end_of_step; }
   std::vector<std::string> columns() const override {
     return {"changed_cell", "busiest_region_changes", "near_grid_line", "single_particle_cells"};
   }
@@ -50,7 +50,7 @@ class GridCrossingProbe final : public Probe<Dim> {
     row.push_back(single_cells_);
   }
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     if (sim.clock().step % census_interval == 0 || !census_taken_) take_census(sim);
     std::fill(region_changes_.begin(), region_changes_.end(), 0);
     for (const auto& move : scan_.moves) ++region_changes_[region_of_cell_[move.cell]];

@@ -13,14 +13,14 @@ class IntegrityProbe final : public Probe<Dim> {
   explicit IntegrityProbe(const ParticleScan<Dim>& scan) : scan_(scan) {}
 
   const char* name() const override { return "integrity"; }
-  bool watches(Stage stage) const override { return stage == Stage::end_of_step; }
+  bool watches(StepPoint stage) const override { return stage == StepPoint::end_of_step; }
   std::vector<std::string> columns() const override { return {"non_finite", "outside_domain"}; }
   void append_values(std::vector<double>& row) const override {
     row.push_back(scan_.totals.non_finite);
     row.push_back(scan_.totals.outside_domain);
   }
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     const int non_finite = scan_.totals.non_finite, outside = scan_.totals.outside_domain;
     if (non_finite + outside == 0 || reported_) return;
     reported_ = true;

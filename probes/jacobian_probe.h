@@ -14,14 +14,14 @@ class JacobianProbe final : public Probe<Dim> {
   JacobianProbe(const ProbesSpec::JBounds& spec, const ParticleScan<Dim>& scan) : spec_(spec), scan_(scan) {}
 
   const char* name() const override { return "J"; }
-  bool watches(Stage stage) const override { return stage == Stage::end_of_step; }
+  bool watches(StepPoint stage) const override { return stage == StepPoint::end_of_step; }
   std::vector<std::string> columns() const override { return {"nonpositive", "out_of_bounds"}; }
   void append_values(std::vector<double>& row) const override {
     row.push_back(scan_.totals.J_nonpositive);
     row.push_back(scan_.totals.J_out_of_bounds);
   }
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     const ScanTotals& t = scan_.totals;
     const std::int64_t step = sim.clock().step;
     if (bounds_alarm_.crossed(t.J_out_of_bounds, 0.5, step, 1.0))
@@ -36,7 +36,7 @@ class JacobianProbe final : public Probe<Dim> {
   }
 
  private:
-  void emit(Stage stage, const Simulation<Dim>& sim, EventLog& log, const char* signal, const char* level,
+  void emit(StepPoint stage, const Simulation<Dim>& sim, EventLog& log, const char* signal, const char* level,
             int count) {
     const std::size_t worst = static_cast<std::size_t>(scan_.totals.J_excess.index);
     const double J = sim.particles().J[worst];

@@ -308,7 +308,7 @@ class KickDetector {
       const nlohmann::json cell = index_json<Dim>(cell_coordinates(c.cell, grid));
       if (cells.empty() || cells.back() != cell) cells.push_back(cell);
     }
-    Event e = event_at(Stage::end_of_step, sim, "kick_detector", impact ? "impact" : "kick");
+    Event e = event_at(StepPoint::end_of_step, sim, "kick_detector", impact ? "impact" : "kick");
     e.level = impact ? "warning" : "kick";
     e.severity = severity;
     e.value = value;

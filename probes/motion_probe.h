@@ -16,14 +16,14 @@ class MotionProbe final : public Probe<Dim> {
       : spec_(spec), scales_(scales), scan_(scan) {}
 
   const char* name() const override { return "motion"; }
-  bool watches(Stage stage) const override { return stage == Stage::end_of_step; }
+  bool watches(StepPoint stage) const override { return stage == StepPoint::end_of_step; }
   std::vector<std::string> columns() const override { return {"speed_ratio", "max_acceleration_g"}; }
   void append_values(std::vector<double>& row) const override {
     row.push_back(speed_ratio_);
     row.push_back(max_acceleration_g_);
   }
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     const double speed = scan_.totals.speed.value;
     speed_ratio_ = scales_.free_fall_speed > 0.0 ? speed / scales_.free_fall_speed : 0.0;
     max_acceleration_g_ = scan_.totals.acceleration.value / scales_.g;

@@ -16,7 +16,7 @@ class PressureNoiseProbe final : public Probe<Dim> {
       : spec_(spec), scales_(scales), measure_(scene, scales) {}
 
   const char* name() const override { return "pressure_noise"; }
-  bool watches(Stage stage) const override { return stage == Stage::end_of_step; }
+  bool watches(StepPoint stage) const override { return stage == StepPoint::end_of_step; }
   std::vector<std::string> columns() const override {
     return {"checkerboard_index", "hydrostatic_error", "packing_overfill"};
   }
@@ -26,7 +26,7 @@ class PressureNoiseProbe final : public Probe<Dim> {
     row.push_back(packing_overfill_);
   }
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     // A blown-up state may have particles off the grid; the run ends at this step anyway.
     if (sim.clock().step % spec_.interval != 0 || !sim.measures().blow_up_reason.empty()) return;
     const PressureNoiseValues values = measure_.measure(sim);

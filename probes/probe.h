@@ -36,8 +36,8 @@ struct Event {
 
 // An event of the step in progress at `stage` (the clock advances only at end_of_step).
 template <int Dim>
-Event event_at(Stage stage, const Simulation<Dim>& sim, const char* probe, const char* signal) {
-  const bool done = stage == Stage::end_of_step;
+Event event_at(StepPoint stage, const Simulation<Dim>& sim, const char* probe, const char* signal) {
+  const bool done = stage == StepPoint::end_of_step;
   Event e;
   e.step = sim.clock().step + (done ? 0 : 1);
   e.time = done ? sim.clock().time : sim.clock().time + sim.step_dt();
@@ -65,8 +65,8 @@ class Probe {
   virtual ~Probe() = default;
   virtual const char* name() const = 0;
   virtual ObservedFields needs() const { return {}; }
-  virtual bool watches(Stage stage) const = 0;
-  virtual void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) = 0;
+  virtual bool watches(StepPoint stage) const = 0;
+  virtual void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) = 0;
   // Series columns (the probe's name is prefixed by the caller) and their values, in the same order.
   virtual std::vector<std::string> columns() const = 0;
   virtual void append_values(std::vector<double>& row) const = 0;

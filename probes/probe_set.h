@@ -57,11 +57,17 @@ class ProbeSet final : public StageObserver<Dim> {
     return fields;
   }
 
-  void at_stage(Stage stage, const Simulation<Dim>& sim) override {
-    if (stage == Stage::end_of_step) scan_->update(sim);
+  bool watches(StepPoint point) const override {
+    if (point == StepPoint::end_of_step) return true;
+    for (const auto& probe : probes_)
+      if (probe->watches(point)) return true;
+    return false;
+  }
+  void at_point(StepPoint stage, const Simulation<Dim>& sim) override {
+    if (stage == StepPoint::end_of_step) scan_->update(sim);
     for (const auto& probe : probes_)
       if (probe->watches(stage)) probe->observe(stage, sim, log_);
-    if (stage == Stage::end_of_step) {
+    if (stage == StepPoint::end_of_step) {
       if (detector_) detector_->observe(sim, log_, step_first_event_);
       step_first_event_ = log_.size();
     }

@@ -16,7 +16,7 @@ class SmallMassProbe final : public Probe<Dim> {
   SmallMassProbe(const ProbesSpec::SmallMass& spec, const SceneScales& scales) : spec_(spec), g_(scales.g) {}
 
   const char* name() const override { return "small_mass"; }
-  bool watches(Stage stage) const override { return stage == Stage::after_grid_update; }
+  bool watches(StepPoint stage) const override { return stage == StepPoint::after_grid_update; }
   std::vector<std::string> columns() const override {
     return {"count", "min_mass_fraction", "max_acceleration_g"};
   }
@@ -26,7 +26,7 @@ class SmallMassProbe final : public Probe<Dim> {
     row.push_back(max_acceleration_ / g_);
   }
 
-  void observe(Stage stage, const Simulation<Dim>& sim, EventLog& log) override {
+  void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     const Grid<Dim>& grid = sim.grid();
     const double full = sim.full_cell_mass(), limit = spec_.mass_fraction * full;
     const double applied_from = sim.min_acceleration_mass();

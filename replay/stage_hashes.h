@@ -14,12 +14,12 @@
 namespace ks {
 
 struct StageHashes {
-  std::map<std::int64_t, std::array<std::uint64_t, kStageCount>> particles, grid;
+  std::map<std::int64_t, std::array<std::uint64_t, kStepPointCount>> particles, grid;
 };
 
 struct Divergence {
   std::int64_t step;
-  Stage stage;
+  StepPoint stage;
   bool in_particles;  // else in the grid
 };
 
@@ -30,9 +30,9 @@ inline std::optional<Divergence> first_divergence(const StageHashes& a, const St
     if (other == b.particles.end()) continue;
     const auto& grid_a = a.grid.at(step);
     const auto& grid_b = b.grid.at(step);
-    for (int s = 0; s < kStageCount; ++s) {
-      if (grid_a[s] != grid_b[s]) return Divergence{step, static_cast<Stage>(s), false};
-      if (hashes[s] != other->second[s]) return Divergence{step, static_cast<Stage>(s), true};
+    for (int s = 0; s < kStepPointCount; ++s) {
+      if (grid_a[s] != grid_b[s]) return Divergence{step, static_cast<StepPoint>(s), false};
+      if (hashes[s] != other->second[s]) return Divergence{step, static_cast<StepPoint>(s), true};
     }
   }
   return std::nullopt;
@@ -41,8 +41,8 @@ inline std::optional<Divergence> first_divergence(const StageHashes& a, const St
 template <int Dim>
 class StageHashRecorder final : public StageObserver<Dim> {
  public:
-  void at_stage(Stage stage, const Simulation<Dim>& sim) override {
-    const std::int64_t step = sim.clock().step + (stage == Stage::end_of_step ? 0 : 1);
+  void at_point(StepPoint stage, const Simulation<Dim>& sim) override {
+    const std::int64_t step = sim.clock().step + (stage == StepPoint::end_of_step ? 0 : 1);
     const Grid<Dim>& grid = sim.grid();
     StateHasher hasher;
     hasher.update(grid.mass.data(), grid.mass.size() * sizeof(double));

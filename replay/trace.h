@@ -93,12 +93,12 @@ class TraceRecorder final : public StageObserver<Dim> {
   // Stresses need L also for inviscid fluids.
   static ObservedFields needs() { return {false, true}; }
 
-  void at_stage(Stage stage, const Simulation<Dim>& sim) override {
-    const bool done = stage == Stage::end_of_step;
+  void at_point(StepPoint stage, const Simulation<Dim>& sim) override {
+    const bool done = stage == StepPoint::end_of_step;
     const std::int64_t step = sim.clock().step + (done ? 0 : 1);
     if (step < first_ || step > last_) return;
     if (!selected_) select(sim);
-    if (stage == Stage::after_p2g) {
+    if (stage == StepPoint::after_p2g) {
       trace_.steps.push_back(step);
       trace_.time.push_back(sim.clock().time);
       trace_.dt.push_back(sim.step_dt());
@@ -106,8 +106,8 @@ class TraceRecorder final : public StageObserver<Dim> {
     }
     if (trace_.steps.empty()) return;  // the window opened mid-step: start with the next whole one
     record_particles(stage, sim);
-    if (stage == Stage::after_p2g) record_nodes_after_p2g(sim);
-    if (stage == Stage::after_grid_update) record_nodes_after_update(sim);
+    if (stage == StepPoint::after_p2g) record_nodes_after_p2g(sim);
+    if (stage == StepPoint::after_grid_update) record_nodes_after_update(sim);
   }
 
   const Trace& trace() const { return trace_; }
@@ -118,11 +118,11 @@ class TraceRecorder final : public StageObserver<Dim> {
 
  private:
   void select(const Simulation<Dim>& sim);
-  void record_particles(Stage stage, const Simulation<Dim>& sim);
+  void record_particles(StepPoint stage, const Simulation<Dim>& sim);
   void record_nodes_after_p2g(const Simulation<Dim>& sim);
   void record_nodes_after_update(const Simulation<Dim>& sim);
   void refresh_lookup(const Simulation<Dim>& sim);
-  TraceStage& stage_of(std::vector<TraceStage>& stages, Stage stage);
+  TraceStage& stage_of(std::vector<TraceStage>& stages, StepPoint stage);
 
   TraceRegion region_;
   int margin_;
@@ -217,7 +217,7 @@ void TraceRecorder<Dim>::select(const Simulation<Dim>& sim) {
                        {"margin_cells", margin_}};
   using trace_detail::field;
   const int weights = static_cast<int>(std::pow(kernel_support(sim.kernel()), Dim));
-  for (Stage stage : {Stage::after_p2g, Stage::after_grid_update, Stage::after_g2p, Stage::end_of_step}) {
+  for (StepPoint stage : {StepPoint::after_p2g, StepPoint::after_grid_update, StepPoint::after_g2p, StepPoint::end_of_step}) {
     TraceStage s{to_string(stage), {}};
     s.fields = {field("position", "m", "x_p", Dim),
                 field("velocity", "m/s", "v_p", Dim),
@@ -229,12 +229,12 @@ void TraceRecorder<Dim>::select(const Simulation<Dim>& sim) {
                 field("cell", "1", "the cell holding x_p", Dim, true),
                 field("base_node", "1", "the first node of the kernel's stencil", Dim, true),
                 field("weights", "1", "w_ip over the stencil, x fastest from base_node", weights)};
-    if (stage == Stage::after_g2p)
+    if (stage == StepPoint::after_g2p)
       s.fields.push_back(field("acceleration", "m/s^2", "(v after G2P - v before) / dt", Dim));
     trace_.particles.push_back(std::move(s));
   }
   trace_.nodes.push_back(
-      {to_string(Stage::after_p2g),
+      {to_string(StepPoint::after_p2g),
        {field("mass", "kg", "m_i", 1), field("momentum", "kg m/s", "p_i", Dim),
         field("velocity", "m/s", "p_i / m_i (0 where m_i = 0)", Dim),
         field("force", "N", "f_i, the total the update uses", Dim),
@@ -243,14 +243,14 @@ void TraceRecorder<Dim>::select(const Simulation<Dim>& sim) {
         field("force_gravity", "N", "sum_p w_ip m_p g, real particles", Dim),
         field("force_boundary", "N", "f_i - the three: what the walls' mirror images add", Dim)}});
   trace_.nodes.push_back(
-      {to_string(Stage::after_grid_update),
+      {to_string(StepPoint::after_grid_update),
        {field("velocity_new", "m/s", "v_i + dt f_i / m_i", Dim),
         field("acceleration", "m/s^2", "(v_new - v) / dt", Dim),
         field("accelerated", "1", "0 where m_i = 0 or the small-mass rule held the node", 1, true)}});
 }
 
 template <int Dim>
-TraceStage& TraceRecorder<Dim>::stage_of(std::vector<TraceStage>& stages, Stage stage) {
+TraceStage& TraceRecorder<Dim>::stage_of(std::vector<TraceStage>& stages, StepPoint stage) {
   return *std::find_if(stages.begin(), stages.end(),
                        [&](const TraceStage& s) { return s.stage == to_string(stage); });
 }
@@ -267,7 +267,7 @@ void TraceRecorder<Dim>::refresh_lookup(const Simulation<Dim>& sim) {
 }
 
 template <int Dim>
-void TraceRecorder<Dim>::record_particles(Stage stage, const Simulation<Dim>& sim) {
+void TraceRecorder<Dim>::record_particles(StepPoint stage, const Simulation<Dim>& sim) {
   refresh_lookup(sim);
   const Particles<Dim>& particles = sim.particles();
   const Grid<Dim>& grid = sim.grid();
@@ -276,8 +276,8 @@ void TraceRecorder<Dim>::record_particles(Stage stage, const Simulation<Dim>& si
   sim.particle_pressures(pressure_);
   TraceStage& s = stage_of(trace_.particles, stage);
   auto values = [&](int k) -> std::vector<double>& { return s.fields[k].values; };
-  const bool g2p = stage == Stage::after_g2p;
-  if (stage == Stage::after_p2g) velocity_before_.resize(index_.size());
+  const bool g2p = stage == StepPoint::after_g2p;
+  if (stage == StepPoint::after_p2g) velocity_before_.resize(index_.size());
   for (std::size_t k = 0; k < index_.size(); ++k) {
     const std::size_t p = index_[k];
     const Vec<Dim>& x = particles.position[p];
@@ -305,7 +305,7 @@ void TraceRecorder<Dim>::record_particles(Stage stage, const Simulation<Dim>& si
           }
         },
         sim.kernel());
-    if (stage == Stage::after_p2g) velocity_before_[k] = particles.velocity[p];
+    if (stage == StepPoint::after_p2g) velocity_before_[k] = particles.velocity[p];
     if (g2p) {
       const Vec<Dim> a = (particles.velocity[p] - velocity_before_[k]) / sim.step_dt();
       trace_detail::append<Dim>(values(10), a);
@@ -351,12 +351,12 @@ void TraceRecorder<Dim>::record_nodes_after_p2g(const Simulation<Dim>& sim) {
         }
       },
       sim.kernel());
-  TraceStage& s = stage_of(trace_.nodes, Stage::after_p2g);
+  TraceStage& s = stage_of(trace_.nodes, StepPoint::after_p2g);
   for (std::size_t k = 0; k < count; ++k) {
     const int i = node_linear_[k];
     s.fields[0].values.push_back(grid.mass[i]);
     trace_detail::append<Dim>(s.fields[1].values, grid.momentum[i]);
-    trace_detail::append<Dim>(s.fields[2].values, grid.velocity[i]);
+    trace_detail::append<Dim>(s.fields[2].values, velocity_from_momentum(grid.momentum[i], grid.mass[i]));
     trace_detail::append<Dim>(s.fields[3].values, grid.force[i]);
     trace_detail::append<Dim>(s.fields[4].values, pressure[k]);
     trace_detail::append<Dim>(s.fields[5].values, viscous[k]);
@@ -368,7 +368,7 @@ void TraceRecorder<Dim>::record_nodes_after_p2g(const Simulation<Dim>& sim) {
 template <int Dim>
 void TraceRecorder<Dim>::record_nodes_after_update(const Simulation<Dim>& sim) {
   const Grid<Dim>& grid = sim.grid();
-  TraceStage& s = stage_of(trace_.nodes, Stage::after_grid_update);
+  TraceStage& s = stage_of(trace_.nodes, StepPoint::after_grid_update);
   const double dt = sim.step_dt();
   for (int i : node_linear_) {
     const double m = grid.mass[i];

@@ -174,8 +174,8 @@ TEST_CASE("the small-mass probe finds the light nodes that carry force", "[probe
     int expected_count = 0;
     double expected_min = 0.0, expected_max = 0.0;
     explicit Watch(ks::SmallMassProbe<2>& p) : probe(p) {}
-    void at_stage(ks::Stage stage, const ks::Simulation<2>& sim) override {
-      if (stage != ks::Stage::after_grid_update) return;
+    void at_point(ks::StepPoint stage, const ks::Simulation<2>& sim) override {
+      if (stage != ks::StepPoint::after_grid_update) return;
       probe.observe(stage, sim, log);
       // Every physical node of the grid, not only the active box.
       const ks::Grid<2>& grid = sim.grid();
@@ -267,13 +267,12 @@ TEST_CASE("the energy probe splits the budget residual: the transfers' loss, PIC
           }
         return k;
       }
-      void at_stage(ks::Stage stage, const ks::Simulation<2>& sim) override {
-        if (stage == ks::Stage::after_p2g) {
+      void at_point(ks::StepPoint stage, const ks::Simulation<2>& sim) override {
+        if (stage == ks::StepPoint::after_grid_update) {  // v^n and v^{n+1} on the grid, the particles as P2G found them
           particle_kinetic = sim.measures().kinetic_energy;
           grid_kinetic = kinetic(sim.grid(), sim.grid().velocity);
-        }
-        if (stage == ks::Stage::after_grid_update)
           updated_grid_kinetic = kinetic(sim.grid(), sim.grid().velocity_new);
+        }
         if (probe.watches(stage)) probe.observe(stage, sim, log);
       }
     } watch(probe);

@@ -149,10 +149,10 @@ TEST_CASE("two stage-hash records are told apart at the first stage that differs
   const auto divergence = ks::first_divergence(a, b);
   REQUIRE(divergence);
   CHECK(divergence->step == 6);
-  CHECK(divergence->stage == ks::Stage::after_grid_update);
+  CHECK(divergence->stage == ks::StepPoint::after_grid_update);
   CHECK_FALSE(divergence->in_particles);
   b.grid[6] = a.grid[6];
   b.particles[6][3] = 0;
-  CHECK(ks::first_divergence(a, b)->stage == ks::Stage::end_of_step);
+  CHECK(ks::first_divergence(a, b)->stage == ks::StepPoint::end_of_step);
   CHECK(ks::first_divergence(a, b)->in_particles);
 }

@@ -182,63 +182,66 @@ class ParticleBins {
   }
 
   // Calls f(particles, count) with the particle indices of every tile, colour by colour, in parallel (a
-  // tile per call: the caller's particle loop is its own, and inlined). A thread takes its share's tiles of
-  // each colour, those at the share's edge first (the tiles next to another share's), and moves on to the
-  // next colour without waiting for the team: only an edge tile waits, until every other share is done with
-  // its edge tiles of the colour before. A node two shares touch thus still gets its colours in order, and
-  // a thread a little behind its partner in one colour costs it nothing (with a barrier per colour, two
-  // threads were 2-4 % slower, the cores far apart). The shares are far apart, so threads do not write to
-  // the same cache lines.
-  // Each thread's time on the tiles and their particles go to its pace (core/share_pace.h): the scatter is
-  // the step's largest pass, and the next partition follows the threads' speed in it.
-  // `after_all`, a team job (core/team_barrier.h), runs in the same region once the team is done with all
-  // tiles.
-  template <class F, class AfterAll = NoTeamJob>
-  void for_each_tile_colored(F&& f, AfterAll&& after_all = {}) const {
+  // tile per call: the caller's particle loop is its own, and inlined), in a region of its own.
+  template <class F>
+  void for_each_tile_colored(F&& f) const {
+    const std::uint32_t pass = begin_colored_pass();
+#pragma omp parallel
+    tiles_colored_by_team(pass, f);
+  }
+
+  // The same in two parts, for a pass that shares its region with others: begin_colored_pass() before
+  // the region (serial), then tiles_colored_by_team(pass, f) by every thread of the region; it ends
+  // without a barrier.
+  // A thread takes its share's tiles of each colour, those at the share's edge first (the tiles next to
+  // another share's), and moves on to the next colour without waiting for the team: only an edge tile
+  // waits, until every other share is done with its edge tiles of the colour before. A node two shares
+  // touch thus still gets its colours in order, and a thread a little behind its partner in one colour
+  // costs it nothing. The shares are far apart, so threads do not write to the same cache lines.
+  // Each thread's time on the tiles and their particles go to its pace (engine/executor/share_pace.h):
+  // the scatter is the step's largest pass, and the next partition follows the threads' speed in it.
+  std::uint32_t begin_colored_pass() const {
     const int shares = static_cast<int>(color_bounds_[0].size()) - 1;
     if (edge_progress_.size() != static_cast<std::size_t>(shares)) {
       edge_progress_ = std::vector<ProgressCount>(shares);
       edge_epoch_ = 0;
     }
-    // Share s's count after its edge tiles of colour c in this call: epoch + c + 1.
-    const std::uint32_t epoch = edge_epoch_;
+    // Share s's count after its edge tiles of colour c in this pass: pass + c + 1.
+    const std::uint32_t pass = edge_epoch_;
     edge_epoch_ += colors;
-    TeamBarrier barrier;
-#pragma omp parallel
-    {
-      using WallClock = std::chrono::steady_clock;
-      WallClock::duration working{};
-      std::int64_t particles = 0;
-      const int thread = omp_get_thread_num(), team = omp_get_num_threads();
-      const auto run_tiles = [&](const std::vector<int>& tiles, std::ptrdiff_t begin, std::ptrdiff_t end) {
-        for (std::ptrdiff_t i = begin; i < end; ++i) {
-          const int t = tiles[i];
-          const std::ptrdiff_t count = tile_begin_[t + 1] - tile_begin_[t];
-          f(order_.data() + tile_begin_[t], count);
-          particles += count;
-        }
-      };
-      for (int color = 0; color < colors; ++color) {
-        const std::vector<int>& tiles = tiles_by_color_[color];
-        for (int s = thread; s < shares; s += team) {
-          if (color > 0)
-            for (int other = 0; other < shares; ++other)
-              if (other != s) wait_for_count(edge_progress_[other], epoch + color);
-          const WallClock::time_point start = WallClock::now();
-          run_tiles(tiles, color_bounds_[color][s], color_edge_end_[color][s]);
-          publish_count(edge_progress_[s], epoch + color + 1);
-          run_tiles(tiles, color_edge_end_[color][s], color_bounds_[color][s + 1]);
-          working += WallClock::now() - start;
-        }
+    return pass;
+  }
+  template <class F>
+  void tiles_colored_by_team(std::uint32_t pass, F&& f) const {
+    using WallClock = std::chrono::steady_clock;
+    WallClock::duration working{};
+    std::int64_t particles = 0;
+    const int shares = static_cast<int>(color_bounds_[0].size()) - 1;
+    const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+    const auto run_tiles = [&](const std::vector<int>& tiles, std::ptrdiff_t begin, std::ptrdiff_t end) {
+      for (std::ptrdiff_t i = begin; i < end; ++i) {
+        const int t = tiles[i];
+        const std::ptrdiff_t count = tile_begin_[t + 1] - tile_begin_[t];
+        f(order_.data() + tile_begin_[t], count);
+        particles += count;
       }
-      if (static_cast<std::size_t>(thread) < pace_.size()) {
-        pace_[thread].seconds += std::chrono::duration<double>(working).count();
-        pace_[thread].particles += particles;
+    };
+    for (int color = 0; color < colors; ++color) {
+      const std::vector<int>& tiles = tiles_by_color_[color];
+      for (int s = thread; s < shares; s += team) {
+        if (color > 0)
+          for (int other = 0; other < shares; ++other)
+            if (other != s) wait_for_count(edge_progress_[other], pass + color);
+        const WallClock::time_point start = WallClock::now();
+        run_tiles(tiles, color_bounds_[color][s], color_edge_end_[color][s]);
+        publish_count(edge_progress_[s], pass + color + 1);
+        run_tiles(tiles, color_edge_end_[color][s], color_bounds_[color][s + 1]);
+        working += WallClock::now() - start;
       }
-      if constexpr (is_team_job<AfterAll>) {
-        barrier.wait();
-        after_all(barrier);
-      }
+    }
+    if (static_cast<std::size_t>(thread) < pace_.size()) {
+      pace_[thread].seconds += std::chrono::duration<double>(working).count();
+      pace_[thread].particles += particles;
     }
   }
 

@@ -1,6 +1,7 @@
 #pragma once
-// Observers of a run (the probes): they are shown the simulation, read-only, at named stage boundaries
-// of every step, and never change it (ARCHITECTURE.md, "Probes observe").
+// Observers of a run (the probes, a replay's tracer): they are shown the simulation, read-only, at the
+// points between stages that the scheme's stage list names (engine/schemes/stage_list.h), and never change
+// it: turning an observer on or off changes no bit of the run.
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -18,17 +19,20 @@ struct ObserverMemory {
   std::map<std::string, std::vector<double>> arrays;
 };
 
-// The stage boundaries of one step, in the order they come:
-//   after_p2g          mass, momentum and force are on the grid (walls folded), v_i = p_i / m_i
-//   after_grid_update  v_i^{n+1} = v_i + dt f_i / m_i, walls applied; the grid is still whole
-//   after_g2p          the particles are updated (velocity, position, deformation); the grid is still whole
+// The points of a step, in the order they come:
+//   after_p2g          mass, momentum and force are on the grid (walls folded); the grid velocities are
+//                      not formed yet
+//   after_grid_update  v_i = p_i / m_i and v_i^{n+1} = v_i + dt f_i / m_i, walls applied; the particles are
+//                      as the step found them
+//   after_g2p          the particles are updated (velocity, position, deformation, remedies); the grid is
+//                      still whole
 //   end_of_step        the clock has advanced, the state measures are fresh, the grid is cleared
-enum class Stage { after_p2g, after_grid_update, after_g2p, end_of_step };
-inline constexpr int kStageCount = 4;
+enum class StepPoint { after_p2g, after_grid_update, after_g2p, end_of_step };
+inline constexpr int kStepPointCount = 4;
 
-inline const char* to_string(Stage stage) {
-  constexpr const char* names[kStageCount] = {"after_p2g", "after_grid_update", "after_g2p", "end_of_step"};
-  return names[static_cast<int>(stage)];
+inline const char* to_string(StepPoint point) {
+  constexpr const char* names[kStepPointCount] = {"after_p2g", "after_grid_update", "after_g2p", "end_of_step"};
+  return names[static_cast<int>(point)];
 }
 
 // Fields the engine computes only because an observer asked for them.
@@ -47,10 +51,13 @@ template <int Dim>
 class StageObserver {
  public:
   virtual ~StageObserver() = default;
-  virtual void at_stage(Stage stage, const Simulation<Dim>& simulation) = 0;
+  // Whether it looks at `point`: the executor runs the stages around a point no observer watches in one
+  // go (engine/executor/executor.h).
+  virtual bool watches(StepPoint) const { return true; }
+  virtual void at_point(StepPoint point, const Simulation<Dim>& simulation) = 0;
 };
 
-// Several observers shown the same stages, in the order they were added (the probes, then a replay's
+// Several observers shown the same points, in the order they were added (the probes, then a replay's
 // tracer).
 template <int Dim>
 class ObserverChain final : public StageObserver<Dim> {
@@ -59,8 +66,14 @@ class ObserverChain final : public StageObserver<Dim> {
     if (observer) observers_.push_back(observer);
   }
   bool empty() const { return observers_.empty(); }
-  void at_stage(Stage stage, const Simulation<Dim>& simulation) override {
-    for (StageObserver<Dim>* observer : observers_) observer->at_stage(stage, simulation);
+  bool watches(StepPoint point) const override {
+    for (const StageObserver<Dim>* observer : observers_)
+      if (observer->watches(point)) return true;
+    return false;
+  }
+  void at_point(StepPoint point, const Simulation<Dim>& simulation) override {
+    for (StageObserver<Dim>* observer : observers_)
+      if (observer->watches(point)) observer->at_point(point, simulation);
   }
 
  private:

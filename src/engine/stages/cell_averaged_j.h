@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "engine/core/fast_floor.h"
@@ -23,6 +24,9 @@
 #include "engine/state/particles.h"
 
 namespace ks {
+
+template <int Dim>
+struct Model;
 
 template <int Dim>
 class CellAveragedJ {
@@ -133,5 +137,19 @@ class CellAveragedJ {
   std::vector<Vec<Dim>> centroid_;
   std::vector<double> compliance_, change_;
 };
+
+// Stage: every particle takes its cell's J, smoothed from cell to cell with the diffusion number
+// theta = delta min(CFL_eff, 1) (delta-SPH's D dt / h^2 with D = delta h c), held under the explicit limit
+// 1 / (2 d).
+template <int Dim>
+void cell_averaged_J_update(Model<Dim>& model) {
+  const double theta = std::min(model.solver.cell_J_diffusion * std::min(model.effective_cfl, 1.0), 0.5 / Dim);
+  std::visit(
+      [&](const auto& eos) {
+        model.cell_averaged_J->apply(model.grid, model.particles, theta, model.material.density * model.gravity,
+                                     [&](double J) { return 1.0 / eos.tangent_bulk_modulus(J); });
+      },
+      model.eos);
+}
 
 }  // namespace ks

@@ -1,154 +1,89 @@
 #pragma once
-// Whole-state measures after every step: energies, J range, speeds, the signal speed that sets the next
-// time step, and the first sign of a blow-up. Reduced over fixed chunks of particles combined in chunk
-// order, so the sums are bit-identical for any thread count. The same pass can give each particle's
-// V sigma for the next step's forces: the EOS is then evaluated once per particle and step, not twice.
-#include <algorithm>
-#include <cmath>
-#include <cstdint>
-#include <limits>
-#include <span>
-#include <string>
-#include <vector>
+// The measures of the state a step has reached (engine/state/state_measures.h: energies, J range, speeds,
+// the signal speed that sets the next dt, the first sign of a blow-up); with them, V_p sigma_p for the next
+// step when the scheme's stress is that of the state a step starts from (Model::measures_form_stress), so
+// that the EOS is evaluated once a particle and step; and the dissipated energy, dt times the new state's
+// dissipation rate. A team stage over the particles.
+#include <optional>
 
-#include "engine/executor/shares.h"
-#include "engine/materials/bulk_viscosity.h"
-#include "engine/materials/fluid.h"
-#include "engine/materials/newtonian_viscosity.h"
-#include "engine/state/particles.h"
+#include "engine/schemes/stage_list.h"
+#include "engine/simulation/model.h"
 
 namespace ks {
 
-struct StateMeasures {
-  double kinetic_energy = 0.0;        // sum 1/2 m |v|^2, J per m thickness in 2D
-  double gravitational_energy = 0.0;  // sum -m g . x
-  double stored_energy = 0.0;         // sum V0 W(J)
-  double dissipation_rate = 0.0;      // sum V (2 mu |dev D|^2 + mu_b tr(D)^2), W
-  double min_J = 0.0, max_J = 0.0;
-  double max_speed = 0.0;                   // m/s
-  double max_signal_speed_tangent = 0.0;    // max (sqrt(K_t / rho) + |v|)
-  double max_signal_speed_initial_K = 0.0;  // max (sqrt(K / rho) + |v|), the old rule (only when it sets dt)
-  // The first particle (lowest index) that makes the state unusable (non-finite, outside the domain) or,
-  // when none does, the first inverted one (J <= 0); empty reason when none.
-  std::string blow_up_reason;
-  std::int64_t blow_up_particle_id = -1;
-  bool state_unusable = false;  // non-finite or outside the domain: no step can follow
+template <int Dim>
+MeasureInputs measure_inputs(const Model<Dim>& model) {
+  return {model.material.density, model.material.viscosity, model.solver.bulk_viscosity * model.grid.h,
+          model.material.K, model.solver.wave_speed == WaveSpeedKind::initial_K};
+}
 
-  double total_energy() const { return kinetic_energy + gravitational_energy + stored_energy; }
+// The measures of the state as it is, in a region of their own (a run's start, a restored state).
+template <int Dim>
+void refresh_measures(Model<Dim>& model) {
+  std::vector<Mat<Dim>>* stress = model.measures_form_stress ? &model.volume_stress : nullptr;
+  model.measures = std::visit(
+      [&](const auto& eos) {
+        return measure_state(model.particles, eos, measure_inputs(model), model.gravity, model.domain_size,
+                             stress, model.bins.particle_bounds());
+      },
+      model.eos);
+  model.volume_stress_current = model.measures_form_stress;
+}
+
+template <int Dim, class Eos>
+class Measures final : public TeamStage<Dim> {
+ public:
+  Measures() : TeamStage<Dim>("measures", Touches::particles) {}
+
+  void prepare(Model<Dim>& model) override {
+    pass_.prepare(model.particles, model.bins.particle_bounds(), stress(model));
+  }
+  void team(Model<Dim>& model, TeamBarrier&) override {
+    pass_.by_team(model.particles, std::get<Eos>(model.eos), measure_inputs(model), model.gravity,
+                  model.domain_size, stress(model));
+  }
+  void finish(Model<Dim>& model) override {
+    model.measures = pass_.result(model.particles);
+    model.volume_stress_current = model.measures_form_stress;
+    model.dissipated_energy += model.dt * model.measures.dissipation_rate;
+  }
+
+ private:
+  static std::vector<Mat<Dim>>* stress(Model<Dim>& model) {
+    return model.measures_form_stress ? &model.volume_stress : nullptr;
+  }
+  MeasurePass<Dim, Eos> pass_;
 };
 
-struct MeasureInputs {
-  double rho0, viscosity;
-  double bulk_alpha_h;  // alpha h of the artificial bulk viscosity, 0 = off
-  double K;
-  bool initial_K_signal;  // whether the dt rule needs the old sqrt(K / rho) signal speed
-};
+template <int Dim>
+std::unique_ptr<TeamStage<Dim>> measures_stage(const Model<Dim>& model) {
+  return std::visit(
+      [](const auto& eos) -> std::unique_ptr<TeamStage<Dim>> {
+        return std::make_unique<Measures<Dim, std::decay_t<decltype(eos)>>>();
+      },
+      model.eos);
+}
 
-// `volume_stress`, when given, receives V_p sigma_p (materials/fluid.h) with P = P(J).
-// `alongside()` is called by every thread of the pass's parallel region before its share of the measures,
-// with no barrier after it: work that must not touch what the measures read or write, given the region so
-// that it costs no fork and join of its own and the threads' imbalance in it and in the measures can even
-// out.
-template <int Dim, class Eos, class Alongside = void (*)()>
-StateMeasures measure_state(
-    const Particles<Dim>& particles, const Eos& eos, const MeasureInputs& in, const Vec<Dim>& gravity,
-    const Vec<Dim>& domain_size, std::vector<Mat<Dim>>* volume_stress = nullptr,
-    std::span<const std::ptrdiff_t> particle_bounds = {}, Alongside&& alongside = [] {}) {
-  constexpr int chunk = 64;  // fixed, for sums that do not depend on the thread count
-  const int n = static_cast<int>(particles.size());
-  const int chunks = (n + chunk - 1) / chunk;
-  struct Partial {
-    double kinetic = 0, gravitational = 0, stored = 0, dissipation = 0;
-    double min_J = std::numeric_limits<double>::infinity(), max_J = -std::numeric_limits<double>::infinity();
-    double max_speed = 0, max_tangent = 0, max_initial = 0;
-    int bad = -1, inverted = -1;
-    const char* reason = "";
-  };
-  std::vector<Partial> partials(chunks);
-  const bool has_L = !particles.velocity_gradient.empty();
-  const bool viscous = has_L && in.viscosity > 0.0;
-  const bool bulk_viscous = has_L && in.bulk_alpha_h > 0.0;
-  if (volume_stress) volume_stress->resize(particles.size());
-  // The threads' shares of the chunks: those of the particles, to the nearest chunk.
-  std::vector<std::ptrdiff_t> chunk_bounds = Shares::bounds_of(n, particle_bounds);
-  for (std::ptrdiff_t& bound : chunk_bounds)
-    bound = std::min<std::ptrdiff_t>(chunks, (bound + chunk / 2) / chunk);
-  chunk_bounds.back() = chunks;
-  Shares shares(std::move(chunk_bounds));
-#pragma omp parallel
-  {
-    alongside();
-    shares.run(1, [&](std::ptrdiff_t chunk_index, std::ptrdiff_t) {
-      const int c = static_cast<int>(chunk_index);
-      Partial s;  // a local: the stress stores could alias partials[c] and keep every sum in memory
-      for (int p = c * chunk; p < std::min(n, (c + 1) * chunk); ++p) {
-        const Vec<Dim>& x = particles.position[p];
-        const Vec<Dim>& v = particles.velocity[p];
-        const double J = particles.J[p], m = particles.mass[p], V0 = particles.reference_volume[p];
-        if (s.bad < 0) {
-          if (!x.allFinite() || !v.allFinite() || !std::isfinite(J)) {
-            s.bad = p, s.reason = "non-finite position, velocity or J";
-          } else if ((x.array() < 0.0).any() || (x.array() > domain_size.array()).any()) {
-            s.bad = p, s.reason = "particle left the domain";
-          }
-        }
-        if (s.inverted < 0 && J <= 0.0) s.inverted = p;
-        const double speed = v.norm();
-        s.kinetic += 0.5 * m * v.squaredNorm();
-        s.gravitational -= m * gravity.dot(x);
-        s.min_J = std::min(s.min_J, J);
-        s.max_J = std::max(s.max_J, J);
-        s.max_speed = std::max(s.max_speed, speed);
-        // J <= 0 ends the run, but the state is still measured (and its stress formed) as it is.
-        const auto eos_point = eos.evaluate(J);
-        const double mu_b = bulk_viscous ? bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J,
-                                                                      eos_point.tangent_bulk_modulus)
-                                         : 0.0;
-        if (J > 0.0) {
-          s.stored += V0 * eos_point.stored_energy;
-          // c^2 = K_t / rho with rho = rho0 / J; the old rule takes K in place of K_t.
-          const double J_over_rho0 = J / in.rho0;
-          s.max_tangent =
-              std::max(s.max_tangent, std::sqrt(eos_point.tangent_bulk_modulus * J_over_rho0) + speed);
-          if (in.initial_K_signal)
-            s.max_initial = std::max(s.max_initial, std::sqrt(in.K * J_over_rho0) + speed);
-          if (bulk_viscous)
-            s.dissipation += J * V0 * bulk_viscous_dissipation_rate(particles.velocity_gradient[p], mu_b);
-        }
-        if (volume_stress)
-          (*volume_stress)[p] = fluid_volume_stress<Dim>(eos_point.pressure, J, V0,
-                                                         has_L ? &particles.velocity_gradient[p] : nullptr,
-                                                         viscous ? in.viscosity : 0.0, mu_b);
-        if (viscous)
-          s.dissipation += J * V0 * viscous_dissipation_rate(particles.velocity_gradient[p], in.viscosity);
-      }
-      partials[c] = s;
-    });
-  }
-  StateMeasures out;
-  out.min_J = std::numeric_limits<double>::infinity();
-  out.max_J = -std::numeric_limits<double>::infinity();
-  for (const Partial& s : partials) {
-    out.kinetic_energy += s.kinetic;
-    out.gravitational_energy += s.gravitational;
-    out.stored_energy += s.stored;
-    out.dissipation_rate += s.dissipation;
-    out.min_J = std::min(out.min_J, s.min_J);
-    out.max_J = std::max(out.max_J, s.max_J);
-    out.max_speed = std::max(out.max_speed, s.max_speed);
-    out.max_signal_speed_tangent = std::max(out.max_signal_speed_tangent, s.max_tangent);
-    out.max_signal_speed_initial_K = std::max(out.max_signal_speed_initial_K, s.max_initial);
-    if (s.bad >= 0 && !out.state_unusable) {
-      out.blow_up_reason = s.reason;
-      out.blow_up_particle_id = particles.id[s.bad];
-      out.state_unusable = true;
-    }
-    if (s.inverted >= 0 && out.blow_up_reason.empty()) {
-      out.blow_up_reason = "J <= 0";
-      out.blow_up_particle_id = particles.id[s.inverted];
-    }
-  }
-  return out;
+// The scattered fields of the nodes touched this step, cleared for the next scatter (the measures read
+// particles only, so the two share a region without a barrier). A team stage.
+template <int Dim>
+void clear_grid(Model<Dim>& model, TeamBarrier&) {
+  Grid<Dim>& grid = model.grid;
+  const bool scalar = !grid.scalar.empty();
+  model.bins.for_each_own_active_node(grid, [&](int i) {
+    grid.mass[i] = 0.0;
+    grid.momentum[i].setZero();
+    grid.force[i].setZero();
+    if (scalar) grid.scalar[i] = 0.0;
+  });
+}
+
+// t += dt: the step is taken.
+template <int Dim>
+void advance_clock(Model<Dim>& model) {
+  model.clock.time += model.dt;
+  model.clock.last_dt = model.dt;
+  ++model.clock.step;
 }
 
 }  // namespace ks

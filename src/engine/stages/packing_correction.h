@@ -36,6 +36,9 @@
 namespace ks {
 
 template <int Dim>
+struct Model;
+
+template <int Dim>
 class PackingCorrection {
  public:
   PackingCorrection(const Grid<Dim>& grid, double beta, bool fill_gaps)
@@ -113,5 +116,21 @@ class PackingCorrection {
   std::vector<double> overfill_;         // per node
   std::vector<double> fill_;             // phi - 1 per node (fill_gaps only)
 };
+
+// Stages: the over-fill of the start-of-step packing (before P2G), and the shift of the moved particles
+// down its gradient (after G2P).
+template <int Dim>
+void packing_overfill(Model<Dim>& model) {
+  std::visit([&](const auto& kernel) { model.packing_correction->measure(kernel, model.particles, model.bins, model.grid); },
+             model.kernel);
+}
+template <int Dim>
+void particle_shifting(Model<Dim>& model) {
+  std::visit(
+      [&](const auto& kernel) {
+        model.packing_correction->shift(kernel, model.effective_cfl, model.bins, model.grid, model.particles);
+      },
+      model.kernel);
+}
 
 }  // namespace ks

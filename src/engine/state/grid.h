@@ -65,4 +65,10 @@ struct Grid {
   Vec<Dim> node_position(const IVec<Dim>& node) const { return node.template cast<double>() * h; }
 };
 
+// A node's velocity from its momentum, v_i = p_i / m_i (zero on a node without mass).
+template <int Dim>
+Vec<Dim> velocity_from_momentum(const Vec<Dim>& momentum, double mass) {
+  return mass > 0.0 ? Vec<Dim>(momentum / mass) : Vec<Dim>::Zero();
+}
+
 }  // namespace ks

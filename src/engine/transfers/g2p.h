@@ -7,9 +7,8 @@
 //                  (Hammerquist & Nairn 2017: v_p = S (v* + dt a), so XPIC(1), v* = v^n, is PIC)
 //                APIC v_p = sum_i w_ip v_i, C_p = B_p D_p^-1, B_p = sum_i w_ip v_i (x_i - x_p)^T
 //   position     x_p += dt sum_i w_ip v_i
-//   deformation  L_p = sum_i v_i (grad w_ip)^T from a velocity field the scheme names, then
-//                J: J <- J (1 + dt tr L)   (the linear form, so that J <= 0 shows up rather than hiding)
-//                F: F <- (I + dt L) F;  F_exp2: F <- (I + A + A^2/2) F, A = dt L  (J stays positive)
+//   deformation  L_p = sum_i v_i (grad w_ip)^T from a velocity field the scheme names, then the
+//                deformation update of engine/transfers/deformation_update.h (J, F or F_exp2)
 #include <span>
 #include <vector>
 
@@ -17,13 +16,15 @@
 #include "engine/scene/scene.h"
 #include "engine/state/grid.h"
 #include "engine/state/particles.h"
+#include "engine/transfers/deformation_update.h"
 
 namespace ks {
 
 enum class VelocityRule { pic, flip_family, apic };
 
+// The parts a G2P updates (designated initializers: G2PParts{.velocity = true, .position = true}).
 struct G2PParts {
-  bool velocity, position, deformation;
+  bool velocity = false, position = false, deformation = false;
 };
 
 template <int Dim>
@@ -162,17 +163,10 @@ void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt
         if constexpr (Parts.deformation) {
           const Mat<Dim>& L = sums.L;
           if constexpr (Deformation == DeformationKind::J) {
-            particles.J[p] *= 1.0 + dt * L.trace();
-            if (fields.observed_F)
-              (*fields.observed_F)[p] = (Mat<Dim>::Identity() + dt * L) * (*fields.observed_F)[p];
+            update_deformation<Dim, Deformation>(L, dt, particles.J[p], nullptr);
+            if (fields.observed_F) update_F_linear<Dim>(L, dt, (*fields.observed_F)[p]);
           } else {
-            Mat<Dim>& F = particles.deformation_gradient[p];
-            const Mat<Dim> A = dt * L;
-            if constexpr (Deformation == DeformationKind::F)
-              F = (Mat<Dim>::Identity() + A) * F;
-            else
-              F = (Mat<Dim>::Identity() + A + 0.5 * A * A) * F;
-            particles.J[p] = F.determinant();
+            update_deformation<Dim, Deformation>(L, dt, particles.J[p], &particles.deformation_gradient[p]);
           }
           if (fields.velocity_gradient) (*fields.velocity_gradient)[p] = L;
         }

@@ -16,39 +16,48 @@
 
 namespace ks {
 
+// The fields a scatter forms (designated initializers: P2GFields{.mass = true, .momentum = true}).
 struct P2GFields {
-  bool mass, momentum, force;
+  bool mass = false, momentum = false, force = false;
 };
 
 // Calls f(particle, its stencil) for every particle, through ParticleBins' coloured tiles (deterministic
-// for any thread count), each tile's stencils formed a batch ahead of their node loops (StencilsAhead);
-// then the team job `after_all` in the same region (ParticleBins::for_each_tile_colored).
-template <int Dim, class Kernel, class F, class AfterAll = NoTeamJob>
-void for_each_stencil_colored(const Kernel& kernel, const Particles<Dim>& particles,
-                              const ParticleBins<Dim>& bins, const Grid<Dim>& grid, F&& f,
-                              AfterAll&& after_all = {}) {
+// for any thread count), each tile's stencils formed a batch ahead of their node loops (StencilsAhead); by
+// every thread of a parallel region, `pass` from bins.begin_colored_pass() (ParticleBins).
+template <int Dim, class Kernel, class F>
+void for_each_stencil_colored_by_team(const Kernel& kernel, const Particles<Dim>& particles,
+                                      const ParticleBins<Dim>& bins, const Grid<Dim>& grid, std::uint32_t pass,
+                                      F&& f) {
   const double h = grid.h, inv_h = 1.0 / grid.h;
   const IVec<Dim> cells = grid.cells;
-  bins.for_each_tile_colored(
-      [&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
-        const auto particle_of = [tile_particles](std::ptrdiff_t k) { return tile_particles[k]; };
-        StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h,
-                                                                   cells, particle_of, 0, count);
-        for (std::ptrdiff_t k = 0; k < count; ++k) f(tile_particles[k], stencils[k]);
-      },
-      std::forward<AfterAll>(after_all));
+  bins.tiles_colored_by_team(pass, [&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
+    const auto particle_of = [tile_particles](std::ptrdiff_t k) { return tile_particles[k]; };
+    StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, particles.position, h, inv_h, cells,
+                                                               particle_of, 0, count);
+    for (std::ptrdiff_t k = 0; k < count; ++k) f(tile_particles[k], stencils[k]);
+  });
 }
 
-// `after_all`: a team job run in the scatter's region once every node has all its contributions.
-template <int Dim, class Kernel, bool Apic, P2GFields Fields, class AfterAll = NoTeamJob>
-void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<Mat<Dim>>& volume_stress,
-         const Vec<Dim>& gravity, const ParticleBins<Dim>& bins, Grid<Dim>& grid, AfterAll&& after_all = {}) {
+// The same in a parallel region of its own.
+template <int Dim, class Kernel, class F>
+void for_each_stencil_colored(const Kernel& kernel, const Particles<Dim>& particles,
+                              const ParticleBins<Dim>& bins, const Grid<Dim>& grid, F&& f) {
+  const std::uint32_t pass = bins.begin_colored_pass();
+#pragma omp parallel
+  for_each_stencil_colored_by_team(kernel, particles, bins, grid, pass, f);
+}
+
+// P2G of the fields named, by every thread of a parallel region (`pass` as above); with `Apic` the
+// momentum takes APIC's affine part m_p C_p (x_i - x_p). Ends without a barrier.
+template <int Dim, class Kernel, bool Apic, P2GFields Fields>
+void p2g_by_team(const Kernel& kernel, const Particles<Dim>& particles,
+                 const std::vector<Mat<Dim>>& volume_stress, const Vec<Dim>& gravity,
+                 const ParticleBins<Dim>& bins, Grid<Dim>& grid, std::uint32_t pass) {
   double* const mass_data = grid.mass.data();
   Vec<Dim>* const momentum_data = grid.momentum.data();
   Vec<Dim>* const force_data = grid.force.data();
-  for_each_stencil_colored(
-      kernel, particles, bins, grid,
-      [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
+  for_each_stencil_colored_by_team(
+      kernel, particles, bins, grid, pass, [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
         // Local copies of the array addresses: the vector stores below may alias anything (Eigen's SIMD
         // types), and a pointer read through the closure would be reloaded after every node.
         double* const nodal_mass = mass_data;
@@ -100,8 +109,16 @@ void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vecto
                                   if constexpr (Fields.force) nodal_force[i] += w * mg - Vsigma * grad_w;
                                 });
         }
-      },
-      std::forward<AfterAll>(after_all));
+      });
+}
+
+// The same in a parallel region of its own.
+template <int Dim, class Kernel, bool Apic, P2GFields Fields>
+void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<Mat<Dim>>& volume_stress,
+         const Vec<Dim>& gravity, const ParticleBins<Dim>& bins, Grid<Dim>& grid) {
+  const std::uint32_t pass = bins.begin_colored_pass();
+#pragma omp parallel
+  p2g_by_team<Dim, Kernel, Apic, Fields>(kernel, particles, volume_stress, gravity, bins, grid, pass);
 }
 
 // Scatters a mass-weighted particle field (scalars or vectors): s_i = sum_p w_ip m_p q_p (nodal pressure

@@ -1,0 +1,28 @@
+#pragma once
+// The grid update: the nodal velocity from the momentum, v_i = p_i / m_i (never the momentum integrated on
+// its own), then v_i^{n+1} = v_i + dt f_i / m_i, except on nodes lighter than solver.small_mass_fraction of
+// a full cell, which keep v_i (a_i = f_i / m_i explodes where m_i is tiny). A team stage: each thread the
+// node tiles of its own shares (ParticleBins).
+#include "engine/simulation/model.h"
+
+namespace ks {
+
+// v^{n+1} of a node of mass m under force f.
+template <int Dim>
+Vec<Dim> accelerated_velocity(const Vec<Dim>& velocity, const Vec<Dim>& force, double mass, double min_mass,
+                              double dt) {
+  return mass > 0.0 && mass >= min_mass ? Vec<Dim>(velocity + (dt / mass) * force) : velocity;
+}
+
+template <int Dim>
+void grid_update(Model<Dim>& model, TeamBarrier&) {
+  Grid<Dim>& grid = model.grid;
+  const double min_mass = model.min_acceleration_mass, dt = model.dt;
+  model.bins.for_each_own_active_node(grid, [&](int i) {
+    const double m = grid.mass[i];
+    grid.velocity[i] = velocity_from_momentum(grid.momentum[i], m);
+    grid.velocity_new[i] = accelerated_velocity(grid.velocity[i], grid.force[i], m, min_mass, dt);
+  });
+}
+
+}  // namespace ks

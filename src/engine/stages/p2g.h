@@ -1,0 +1,61 @@
+#pragma once
+// P2G: mass, momentum and force scattered from the particles to the nodes (engine/transfers/p2g.h; APIC's
+// affine momentum m_p C_p (x_i - x_p) when solver.transfer is apic), then the walls' mirror images'
+// share folded onto the domain (engine/boundary/symmetry_planes.h), so that every node holds all its
+// contributions. A team stage: the coloured scatter, a barrier, the fold.
+#include <string>
+#include <tuple>
+
+#include "engine/boundary/symmetry_planes.h"
+#include "engine/schemes/stage_list.h"
+#include "engine/simulation/model.h"
+#include "engine/transfers/p2g.h"
+
+namespace ks {
+
+template <int Dim, P2GFields Fields>
+class P2G final : public TeamStage<Dim> {
+ public:
+  P2G() : TeamStage<Dim>(name(), Touches::both) {}
+
+  void prepare(Model<Dim>& model) override { pass_ = model.bins.begin_colored_pass(); }
+  void team(Model<Dim>& model, TeamBarrier& barrier) override {
+    std::visit(
+        [&](const auto& kernel) {
+          using Kernel = std::decay_t<decltype(kernel)>;
+          if (Fields.momentum && model.solver.transfer == TransferKind::apic)
+            p2g_by_team<Dim, Kernel, Fields.momentum, Fields>(kernel, model.particles, model.volume_stress,
+                                                             model.gravity, model.bins, model.grid, pass_);
+          else
+            p2g_by_team<Dim, Kernel, false, Fields>(kernel, model.particles, model.volume_stress, model.gravity,
+                                                   model.bins, model.grid, pass_);
+        },
+        model.kernel);
+    barrier.wait();
+    Grid<Dim>& grid = model.grid;
+    std::apply([&](auto&... fields) { fold_into_domain_by_team(grid, model.bins, barrier, fields...); },
+               std::tuple_cat(tie_if<Fields.mass>(grid.mass), tie_if<Fields.momentum>(grid.momentum),
+                              tie_if<Fields.force>(grid.force)));
+  }
+
+ private:
+  static std::string name() {
+    std::string fields;
+    for (const auto& [on, field] : {std::pair{Fields.mass, "mass"}, std::pair{Fields.momentum, "momentum"},
+                                    std::pair{Fields.force, "force"}})
+      if (on) fields += std::string(fields.empty() ? "" : ", ") + field;
+    return "p2g (" + fields + ")";
+  }
+  // std::tie(x) when Take, else an empty tuple: a compile-time selection of the fields to fold.
+  template <bool Take, class T>
+  static auto tie_if(T& x) {
+    if constexpr (Take)
+      return std::tie(x);
+    else
+      return std::tuple<>();
+  }
+
+  std::uint32_t pass_ = 0;
+};
+
+}  // namespace ks

@@ -1,0 +1,47 @@
+#pragma once
+// The explicit step's size (docs/physics.md, "Time step"): fixed (solver.dt), or dt = CFL h / max(c + |v|)
+// with c from the tangent bulk modulus (solver.wave_speed "tangent") or from K ("initial_K"), held under the
+// explicit diffusion limits of the viscosity, rho h^2 / (2 d mu), and of the artificial bulk viscosity,
+// h / (2 d alpha c_t). The last steps are cut to land on the end time.
+#include <algorithm>
+
+#include "engine/simulation/model.h"
+
+namespace ks {
+
+// The step from the measures of the state as it is, before the end-time cut.
+template <int Dim>
+double regular_time_step(const Model<Dim>& model) {
+  const SolverSpec& solver = model.solver;
+  if (solver.fixed_dt) return *solver.fixed_dt;
+  const double h = model.grid.h;
+  const double signal = solver.wave_speed == WaveSpeedKind::tangent ? model.measures.max_signal_speed_tangent
+                                                                     : model.measures.max_signal_speed_initial_K;
+  double dt = solver.cfl * h / signal;
+  if (model.material.viscosity > 0.0) dt = std::min(dt, model.material.density * h * h / (2.0 * Dim * model.material.viscosity));
+  if (solver.bulk_viscosity > 0.0)
+    dt = std::min(dt, h / (2.0 * Dim * solver.bulk_viscosity * model.measures.max_signal_speed_tangent));
+  return dt;
+}
+
+// The step the next one takes. No step much shorter than the others: a sliver of a last step would divide
+// the transfer's own O(1) velocity change by a tiny dt, and the probes would read it as a huge acceleration
+// (a false kick at the end time). When less than two steps remain, the last two share what is left.
+template <int Dim>
+double time_step_for_next(const Model<Dim>& model) {
+  const double dt = regular_time_step(model);
+  const double remaining = model.end_time - model.clock.time;
+  if (remaining <= dt) return remaining;
+  return remaining < 2.0 * dt ? 0.5 * remaining : dt;
+}
+
+// Stage: sets the step's dt, whether it was cut for the end time, and its effective CFL number (dt times
+// the true, tangent-modulus signal speed over h, whatever rule chose dt).
+template <int Dim>
+void time_step(Model<Dim>& model) {
+  model.dt = time_step_for_next(model);
+  model.cut_for_end_time = model.dt != regular_time_step(model);
+  model.effective_cfl = model.dt * model.measures.max_signal_speed_tangent / model.grid.h;
+}
+
+}  // namespace ks
