@@ -24,6 +24,7 @@ add_executable(kickscope_tests
   test_render.cpp
   test_check.cpp
   test_shares.cpp
+  test_reference_stepper.cpp
 )
 target_link_libraries(kickscope_tests PRIVATE kickscope_run kickscope_replay kickscope_reports kickscope_sweep kickscope_check
                       Catch2::Catch2)
