@@ -18,6 +18,7 @@
 #include "reports/report_error.h"
 #include "sweep/sweep.h"
 #include "run/run_case.h"
+#include "run/run_summary.h"
 
 namespace {
 

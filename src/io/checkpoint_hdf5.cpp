@@ -103,7 +103,7 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint<Dim>& 
   std::error_code error;
   std::filesystem::rename(temporary, file, error);
   if (error)
-    throw IoError(
+    throw CheckpointError(
         fmt::format("cannot rename {} to {}: {}", temporary.string(), file.string(), error.message()));
 }
 
@@ -112,17 +112,17 @@ int checkpoint_dimension(const std::filesystem::path& file) {
     H5::Exception::dontPrint();
     const H5::H5File h5(file.string(), H5F_ACC_RDONLY);
     if (read_string(h5, "format") != kFormat)
-      throw IoError(fmt::format("{}: not a kickscope checkpoint", file.string()));
+      throw CheckpointError(fmt::format("{}: not a kickscope checkpoint", file.string()));
     return read_scalar<int>(h5, "dimension", H5::PredType::NATIVE_INT);
   } catch (const H5::Exception& error) {
-    throw IoError(fmt::format("{}: unreadable checkpoint ({})", file.string(), error.getDetailMsg()));
+    throw CheckpointError(fmt::format("{}: unreadable checkpoint ({})", file.string(), error.getDetailMsg()));
   }
 }
 
 template <int Dim>
 Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file) {
   if (checkpoint_dimension(file) != Dim)
-    throw IoError(fmt::format("{}: a checkpoint of another dimension than {}", file.string(), Dim));
+    throw CheckpointError(fmt::format("{}: a checkpoint of another dimension than {}", file.string(), Dim));
   Checkpoint<Dim> checkpoint;
   try {
     H5::Exception::dontPrint();
@@ -144,10 +144,10 @@ Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file) {
       hsize_t dims[2] = {0, 0};
       const H5::DataSpace space = dataset.getSpace();
       if (space.getSimpleExtentNdims() != 2)
-        throw IoError(fmt::format("{}: /particles/{} is not 2D", file.string(), name));
+        throw CheckpointError(fmt::format("{}: /particles/{} is not 2D", file.string(), name));
       space.getSimpleExtentDims(dims);
       if (dims[1] != components<T>())
-        throw IoError(fmt::format("{}: /particles/{} has {} components, expected {}", file.string(), name,
+        throw CheckpointError(fmt::format("{}: /particles/{} has {} components, expected {}", file.string(), name,
                                   dims[1], components<T>()));
       array.resize(dims[0]);
       dataset.read(array.data(), element_type<T>());
@@ -168,13 +168,13 @@ Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file) {
       }
     }
   } catch (const H5::Exception& error) {
-    throw IoError(fmt::format("{}: unreadable checkpoint ({})", file.string(), error.getDetailMsg()));
+    throw CheckpointError(fmt::format("{}: unreadable checkpoint ({})", file.string(), error.getDetailMsg()));
   } catch (const nlohmann::json::exception& error) {
-    throw IoError(fmt::format("{}: the scene it holds is not JSON ({})", file.string(), error.what()));
+    throw CheckpointError(fmt::format("{}: the scene it holds is not JSON ({})", file.string(), error.what()));
   }
   const std::string recomputed = hash_hex(hash_state(checkpoint.particles, checkpoint.clock));
   if (recomputed != checkpoint.state_hash)
-    throw IoError(fmt::format("{}: corrupt checkpoint (its particles hash to {}, it records {})",
+    throw CheckpointError(fmt::format("{}: corrupt checkpoint (its particles hash to {}, it records {})",
                               file.string(), recomputed, checkpoint.state_hash));
   return checkpoint;
 }

@@ -5,164 +5,32 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <fstream>
+#include <limits>
 #include <memory>
 #include <optional>
 
-#include "io/io_error.h"
+#include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
 #include "io/frames_hdf5.h"
+#include "io/io_error.h"
 #include "io/series_csv.h"
 #include "io/summary.h"
 #include "probes/probe_set.h"
-#include "engine/scene/scene_description.h"
+#include "run/checkpoint_ring.h"
+#include "run/event_file.h"
+#include "run/progress_line.h"
 #include "run/run_metrics.h"
-#include "engine/simulation/simulation.h"
+#include "run/run_summary.h"
 
 namespace ks {
 
 namespace {
 
-const std::vector<std::string> kSeriesColumns = {"step",
-                                                 "time",
-                                                 "dt",
-                                                 "cfl_effective",
-                                                 "kinetic_energy",
-                                                 "gravitational_energy",
-                                                 "stored_energy",
-                                                 "dissipated_energy",
-                                                 "total_energy",
-                                                 "min_J",
-                                                 "max_J",
-                                                 "max_speed"};
-
-template <int Dim>
-void series_row(const Simulation<Dim>& sim, const ProbeSet<Dim>* probes, std::vector<double>& row) {
-  const StateMeasures& m = sim.measures();
-  row = {static_cast<double>(sim.clock().step),
-         sim.clock().time,
-         sim.clock().last_dt,
-         sim.effective_cfl(),
-         m.kinetic_energy,
-         m.gravitational_energy,
-         m.stored_energy,
-         sim.dissipated_energy(),
-         m.total_energy(),
-         m.min_J,
-         m.max_J,
-         m.max_speed};
-  if (probes) probes->append_values(row);
-}
-
-// events.jsonl, one event a line, written as the events come (flushed: a run killed mid-way keeps them).
-class EventFile {
- public:
-  // Starts the file, or, resuming after `last_step`, keeps the events up to that step (kept()).
-  EventFile(const std::filesystem::path& file, std::optional<std::int64_t> last_step) : path_(file) {
-    std::string text;
-    if (last_step) {
-      std::ifstream in(file);
-      for (std::string line; std::getline(in, line);) {
-        Event event = Event::from_json(nlohmann::json::parse(line));
-        if (event.step > *last_step) continue;
-        kept_.push_back(std::move(event));
-        text += line + '\n';
-      }
-    }
-    written_ = kept_.size();
-    out_.open(file, std::ios::trunc);
-    out_ << text;
-    if (!out_) throw IoError("cannot write " + file.string());
-  }
-  std::vector<Event> kept() const { return kept_; }
-  // Writes the log's events not written yet; prints a line for each kick to stderr.
-  void write_new(const EventLog& log, bool progress_shown) {
-    for (; written_ < log.size(); ++written_) {
-      const Event& e = log.events()[written_];
-      out_ << e.to_json().dump() << '\n';
-      if (e.level == "kick" || e.level == "fatal")
-        std::fprintf(stderr, "%sstep %lld, t = %.5f s: %s\n", progress_shown ? "\r\033[K" : "",
-                     static_cast<long long>(e.step), e.time, e.message.c_str());
-    }
-    out_.flush();
-    if (!out_) throw IoError("cannot write " + path_.string());
-  }
-
- private:
-  std::filesystem::path path_;
-  std::ofstream out_;
-  std::vector<Event> kept_;
-  std::size_t written_ = 0;
-};
-
-// The rolling checkpoints of a run: one every checkpoint_interval steps in DIR/checkpoints/, the newest
-// checkpoints_kept of them kept, and those a kick pinned (the two newest when it was found) kept besides.
-template <int Dim>
-class CheckpointRing {
- public:
-  // Takes over the checkpoints already in the folder (a resumed run).
-  CheckpointRing(const std::filesystem::path& dir, const OutputSpec& output, double initial_energy)
-      : dir_(dir / "checkpoints"),
-        interval_(output.checkpoint_interval),
-        kept_(output.checkpoints_kept),
-        initial_energy_(initial_energy) {
-    if (interval_ > 0) std::filesystem::create_directories(dir_);
-    ring_ = list_checkpoints(dir_);
-  }
-
-  void after_step(const Simulation<Dim>& sim, const nlohmann::json& scene, const ProbeSet<Dim>* probes) {
-    // A state reached by steps cut to land on the end time is off the path of a longer run: resuming
-    // from it with a later --end-time would not give the straight run.
-    if (interval_ == 0 || sim.clock().step % interval_ != 0 || sim.last_step_cut_for_end_time()) return;
-    const Checkpoint<Dim> checkpoint{
-        sim.particles(), sim.clock(),       sim.dissipated_energy(),
-        initial_energy_, sim.resorts(),     hash_hex(sim.state_hash()),
-        scene,           KICKSCOPE_VERSION, probes ? probes->save() : ObserverMemory{}};
-    const std::filesystem::path file = dir_ / checkpoint_name(sim.clock().step);
-    write_checkpoint(file, checkpoint);
-    if (std::find(ring_.begin(), ring_.end(), file) == ring_.end()) ring_.push_back(file);
-    ++written_;
-    while (static_cast<int>(ring_.size()) > kept_) {
-      if (std::find(pinned_.begin(), pinned_.end(), ring_.front()) == pinned_.end())
-        std::filesystem::remove(ring_.front());
-      ring_.erase(ring_.begin());
-    }
-  }
-  // A kick was found: the checkpoints before it must survive the ring for its replay.
-  void pin_newest() {
-    for (auto it = ring_.rbegin(); it != ring_.rend() && it - ring_.rbegin() < 2; ++it)
-      if (std::find(pinned_.begin(), pinned_.end(), *it) == pinned_.end()) pinned_.push_back(*it);
-  }
-  nlohmann::json summary() const {
-    nlohmann::json pinned = nlohmann::json::array();
-    for (const auto& file : pinned_) pinned.push_back(file.filename().string());
-    return {{"folder", interval_ > 0 ? "checkpoints" : ""}, {"written", written_}, {"pinned", pinned}};
-  }
-
- private:
-  std::filesystem::path dir_;
-  int interval_, kept_;
-  double initial_energy_;
-  std::vector<std::filesystem::path> ring_, pinned_;
-  int written_ = 0;
-};
-
-nlohmann::json first_kick_json(const EventLog& log) {
-  for (const Event& e : log.events()) {
-    if (e.level != "kick") continue;
-    return {{"step", e.step},
-            {"time", e.time},
-            {"severity", e.severity},
-            {"region", e.where},
-            {"triggers", e.details["triggers"]},
-            {"history", e.details["history"]},
-            {"hallmark", e.details["hallmark"]},
-            {"message", e.message}};
-  }
-  return nullptr;
-}
+const std::vector<std::string> kSeriesColumns = {"step",           "time",         "dt",
+                                                 "cfl_effective",  "kinetic_energy", "gravitational_energy",
+                                                 "stored_energy",  "dissipated_energy", "total_energy",
+                                                 "min_J",          "max_J",        "max_speed"};
 
 template <int Dim>
 void write_frame(FrameWriter& frames, const Simulation<Dim>& sim) {
@@ -176,172 +44,213 @@ void write_frame(FrameWriter& frames, const Simulation<Dim>& sim) {
                 {"mass", 1, particles.mass.data()}});
 }
 
-class ProgressLine {
- public:
-  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
-  void update(double time, double end_time, std::int64_t steps, double wall) {
-    if (!enabled_ || wall - last_ < 0.5) return;
-    last_ = wall;
-    const double rate = steps / std::max(wall, 1e-9);
-    const double eta = time > 0.0 ? wall * (end_time - time) / time : 0.0;
-    std::fprintf(stderr, "\r  t = %.4f / %.4g s   step %lld   %.0f steps/s   ETA %.0f s   ", time, end_time,
-                 static_cast<long long>(steps), rate, eta);
+// The simulation of a run, at its start or resumed from a checkpoint (`options.resume_from`).
+template <int Dim>
+struct Start {
+  Simulation<Dim> sim;
+  double initial_energy;
+  std::optional<Checkpoint<Dim>> checkpoint;
+  std::vector<std::string> conformed;  // what a what-if changed of the checkpoint's arrays
+
+  Start(const Scene& scene, const RunOptions& options) : sim(scene), initial_energy(sim.measures().total_energy()) {
+    if (options.resume_from.empty()) return;
+    checkpoint = read_checkpoint<Dim>(options.resume_from);
+    initial_energy = checkpoint->initial_energy;
+    if (options.conform_arrays) conformed = sim.conform(checkpoint->particles);
+    if (const std::string why = sim.misfit(checkpoint->particles); !why.empty())
+      throw CheckpointError(fmt::format("{}: not a checkpoint of this run ({})", options.resume_from.string(), why));
+    sim.restore(checkpoint->particles, checkpoint->clock, checkpoint->dissipated_energy, checkpoint->resorts);
   }
-  void finish() {
-    if (enabled_) std::fprintf(stderr, "\r%80s\r", "");
+  std::optional<std::int64_t> resumed_at() const {
+    return checkpoint ? std::optional<std::int64_t>(checkpoint->clock.step) : std::nullopt;
+  }
+};
+
+// One run: the simulation with its observers (the probes and an extra one), its outputs (series, events,
+// checkpoints, frames) and its metrics, stepped to the end time, a blow-up, the policy's stop or the
+// options' end step.
+template <int Dim>
+class CaseRun {
+ public:
+  CaseRun(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra)
+      : scene_(scene),
+        options_(options),
+        start_(scene, options),
+        sim_(start_.sim),
+        continued_(options.continue_outputs ? start_.resumed_at() : std::nullopt),
+        frame_stem_(start_.resumed_at() ? fmt::format("frames-resumed-{:09d}", *start_.resumed_at()) : "frames") {
+    attach_observers(extra);
+    open_outputs();
+  }
+
+  nlohmann::json run() {
+    ProgressLine progress(options_.progress);
+    const auto start = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    while (!sim_.reached_end_time() && (options_.end_step < 0 || sim_.clock().step < options_.end_step)) {
+      sim_.step();
+      if (!record_step()) break;
+      progress.update(sim_.clock().time, scene_.end_time, sim_.clock().step, elapsed());
+    }
+    const double wall = elapsed();
+    progress.finish();
+    series_->flush();
+    nlohmann::json summary = summary_json(wall);
+    write_json_file(options_.out_dir / "summary.json", summary);
+    return summary;
   }
 
  private:
-  bool enabled_;
-  double last_ = -1.0;
-};
+  void attach_observers(const ExtraObserver<Dim>& extra) {
+    ObservedFields needs = extra.needs;
+    if (scene_.probes.enabled) {
+      probes_ = std::make_unique<ProbeSet<Dim>>(scene_, sim_);
+      observers_.add(probes_.get());
+      needs |= probes_->needs();
+    }
+    observers_.add(extra.observer);
+    if (!observers_.empty()) sim_.set_observer(&observers_, needs);
+  }
 
-template <int Dim>
-nlohmann::json run_dimension(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra) {
-  omp_set_num_threads(std::max(1, options.threads));
-  std::filesystem::create_directories(options.out_dir);
-  Simulation<Dim> sim(scene);
-  double initial_energy = sim.measures().total_energy();
-  std::optional<std::int64_t> resumed_at;
-  std::optional<Checkpoint<Dim>> checkpoint;
-  std::vector<std::string> conformed;
-  if (!options.resume_from.empty()) {
-    checkpoint = read_checkpoint<Dim>(options.resume_from);
-    resumed_at = checkpoint->clock.step;
-    initial_energy = checkpoint->initial_energy;
-    if (options.conform_arrays) conformed = sim.conform(checkpoint->particles);
-    sim.restore(checkpoint->particles, checkpoint->clock, checkpoint->dissipated_energy, checkpoint->resorts);
+  // A resumed run continues its series and events from the checkpoint's step (unless the options ask for
+  // new ones, as a replay does); its frames go to a file of their own (the first run's stay as they were).
+  void open_outputs() {
+    std::vector<std::string> columns = kSeriesColumns;
+    if (probes_)
+      for (std::string& column : probes_->columns()) columns.push_back(std::move(column));
+    const std::filesystem::path series_file = options_.out_dir / "series.csv";
+    if (continued_)
+      series_.emplace(series_file, columns, *continued_);
+    else
+      series_.emplace(series_file, columns);
+    events_.emplace(options_.out_dir / "events.jsonl", continued_);
+    if (probes_ && start_.checkpoint) probes_->load(start_.checkpoint->observers, sim_, events_->kept());
+    checkpoints_.emplace(options_.out_dir, scene_.output, start_.initial_energy);
+    frames_.emplace(options_.out_dir, Dim, frame_stem_);
+    metrics_.emplace(scene_, sim_, start_.initial_energy);
+    if (!continued_) write_series_row();
+    if (scene_.output.frame_interval > 0.0 && !start_.resumed_at()) write_frame(*frames_, sim_);
+    advance_frame_time();
   }
-  std::unique_ptr<ProbeSet<Dim>> probes;
-  ObserverChain<Dim> observers;
-  ObservedFields needs = extra.needs;
-  if (scene.probes.enabled) {
-    probes = std::make_unique<ProbeSet<Dim>>(scene, sim);
-    observers.add(probes.get());
-    needs |= probes->needs();
-  }
-  observers.add(extra.observer);
-  if (!observers.empty()) sim.set_observer(&observers, needs);
-  std::vector<std::string> columns = kSeriesColumns;
-  if (probes)
-    for (std::string& column : probes->columns()) columns.push_back(std::move(column));
-  const std::optional<std::int64_t> continued = options.continue_outputs ? resumed_at : std::nullopt;
-  SeriesWriter series = continued ? SeriesWriter(options.out_dir / "series.csv", columns, *continued)
-                                  : SeriesWriter(options.out_dir / "series.csv", columns);
-  EventFile events(options.out_dir / "events.jsonl", continued);
-  if (probes && checkpoint) probes->load(checkpoint->observers, sim, events.kept());
-  CheckpointRing<Dim> checkpoints(options.out_dir, scene.output, initial_energy);
-  std::size_t kicks_seen = 0;
-  std::vector<double> row;
-  // A resumed run's frames go to a file of their own (the first run's stay as they were).
-  const std::string frame_stem = resumed_at ? fmt::format("frames-resumed-{:09d}", *resumed_at) : "frames";
-  FrameWriter frames(options.out_dir, Dim, frame_stem);
-  RunMetrics<Dim> metrics(scene, sim, initial_energy);
-  if (!continued) {
-    series_row(sim, probes.get(), row);
-    series.row(row, hash_hex(sim.state_hash()));
-  }
-  const double frame_interval = scene.output.frame_interval;
-  if (frame_interval > 0.0 && !resumed_at) write_frame(frames, sim);
-  double next_frame_time = frame_interval;
-  while (frame_interval > 0.0 && next_frame_time <= sim.clock().time * (1.0 + 1e-12))
-    next_frame_time += frame_interval;
 
-  ProgressLine progress(options.progress);
-  std::string status = "completed", reason;
-  const auto start = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  };
-  const RunPolicy policy = scene.probes.policy;
-  while (!sim.reached_end_time() && (options.end_step < 0 || sim.clock().step < options.end_step)) {
-    sim.step();
-    metrics.after_step(sim);
-    const StateMeasures& measures = sim.measures();
+  void write_series_row() {
+    const StateMeasures& m = sim_.measures();
+    row_ = {static_cast<double>(sim_.clock().step), sim_.clock().time,    sim_.clock().last_dt,
+            sim_.effective_cfl(),                   m.kinetic_energy,     m.gravitational_energy,
+            m.stored_energy,                        sim_.dissipated_energy(), m.total_energy(),
+            m.min_J,                                m.max_J,              m.max_speed};
+    if (probes_) probes_->append_values(row_);
+    series_->row(row_, hash_hex(sim_.state_hash()));
+  }
+
+  // The next frame's time: the first multiple of the interval after the clock.
+  void advance_frame_time() {
+    const double interval = scene_.output.frame_interval;
+    if (interval <= 0.0) return;
+    while (next_frame_time_ <= sim_.clock().time * (1.0 + 1e-12)) next_frame_time_ += interval;
+  }
+
+  // The outputs and the stop rules after a step; false when the run ends here.
+  bool record_step() {
+    metrics_->after_step(sim_);
+    const StateMeasures& measures = sim_.measures();
+    const RunPolicy policy = scene_.probes.policy;
     // Under "continue" only an unusable state ends the run; J <= 0 alone is a finding like a kick.
     const bool blew_up =
         measures.state_unusable || (!measures.blow_up_reason.empty() && policy != RunPolicy::continue_run);
-    const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes && probes->kicked();
-    if (probes) events.write_new(probes->log(), options.progress);
-    checkpoints.after_step(sim, scene.resolved, probes.get());
-    const bool kick_found = probes && probes->kicks() > kicks_seen;
+    const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes_ && probes_->kicked();
+    if (probes_) events_->write_new(probes_->log(), options_.progress);
+    checkpoints_->after_step(sim_, scene_.resolved, probes_.get());
+    const bool kick_found = probes_ && probes_->kicks() > kicks_seen_;
     if (kick_found) {
-      kicks_seen = probes->kicks();
-      checkpoints.pin_newest();
+      kicks_seen_ = probes_->kicks();
+      checkpoints_->pin_newest();
     }
-    if (blew_up || stop_for_kick || sim.clock().step % scene.output.series_interval == 0 ||
-        sim.reached_end_time() || sim.clock().step == options.end_step) {
-      series_row(sim, probes.get(), row);
-      series.row(row, hash_hex(sim.state_hash()));
-    }
-    // A frame at every kick's step too, for the kick pictures of `kickscope render` (it only reads the
-    // state).
-    if (kick_found || (frame_interval > 0.0 &&
-                       (sim.clock().time >= next_frame_time * (1.0 - 1e-12) || blew_up || stop_for_kick))) {
-      write_frame(frames, sim);
-      while (frame_interval > 0.0 && next_frame_time <= sim.clock().time * (1.0 + 1e-12))
-        next_frame_time += frame_interval;
+    const bool ending = blew_up || stop_for_kick;
+    if (ending || sim_.clock().step % scene_.output.series_interval == 0 || sim_.reached_end_time() ||
+        sim_.clock().step == options_.end_step)
+      write_series_row();
+    // A frame at every kick's step too, for the kick pictures of `kickscope render`.
+    const bool frame_due =
+        scene_.output.frame_interval > 0.0 && (sim_.clock().time >= next_frame_time_ * (1.0 - 1e-12) || ending);
+    if (kick_found || frame_due) {
+      write_frame(*frames_, sim_);
+      advance_frame_time();
     }
     if (blew_up) {
-      status = "blew-up";
-      reason = fmt::format("{} (particle {}) at step {}, t = {:.6g} s", sim.measures().blow_up_reason,
-                           sim.measures().blow_up_particle_id, sim.clock().step, sim.clock().time);
-      break;
+      status_ = "blew-up";
+      reason_ = fmt::format("{} (particle {}) at step {}, t = {:.6g} s", measures.blow_up_reason,
+                            measures.blow_up_particle_id, sim_.clock().step, sim_.clock().time);
+    } else if (stop_for_kick) {
+      status_ = "kicked";
+      reason_ = "stopped at the first kick (probes.policy stop_at_kick)";
     }
-    if (stop_for_kick) {
-      status = "kicked";
-      reason = "stopped at the first kick (probes.policy stop_at_kick)";
-      break;
-    }
-    progress.update(sim.clock().time, scene.end_time, sim.clock().step, elapsed());
+    return !ending;
   }
-  const double wall = elapsed();
-  progress.finish();
-  series.flush();
 
-  const StateMeasures& m = sim.measures();
-  const double particle_steps = static_cast<double>(sim.particles().size()) * sim.clock().step;
-  nlohmann::json summary = {
-      {"case", options.case_name},
-      {"scene", scene.resolved},
-      {"status", status},
-      {"steps", sim.clock().step},
-      {"time", sim.clock().time},
-      {"wall_seconds", wall},
-      {"particle_steps_per_second", wall > 0.0 ? particle_steps / wall : 0.0},
-      {"particles", sim.particles().size()},
-      {"threads", std::max(1, options.threads)},
-      {"state_hash", hash_hex(sim.state_hash())},
-      {"first_kick", probes ? first_kick_json(probes->log()) : nlohmann::json(nullptr)},
-      {"events",
-       {{"total", probes ? probes->log().size() : 0},
-        {"by_probe", probes ? nlohmann::json(probes->event_counts()) : nlohmann::json::object()}}},
-      {"metrics",
-       {{"kinetic_energy", m.kinetic_energy},
-        {"gravitational_energy", m.gravitational_energy},
-        {"stored_energy", m.stored_energy},
-        {"dissipated_energy", sim.dissipated_energy()},
-        {"initial_total_energy", initial_energy},
-        {"energy_budget_residual", m.total_energy() + sim.dissipated_energy() - initial_energy},
-        {"last_dt", sim.clock().last_dt}}},
-      {"outputs",
-       {{"series", "series.csv"},
-        {"events", "events.jsonl"},
-        {"checkpoints", checkpoints.summary()},
-        {"frames", frames.frames_written() > 0 ? frame_stem + ".xdmf" : ""},
-        {"frames_written", frames.frames_written()}}},
-      {"version", KICKSCOPE_VERSION}};
-  summary["metrics"].update(metrics.json(scene));
-  if (probes && probes->energy())
-    summary["metrics"]["energy_residual_transfers"] = probes->energy()->residual_transfers();
-  if (!reason.empty()) summary["reason"] = reason;
-  if (resumed_at)
-    summary["resumed_from"] = {{"checkpoint", options.resume_from.string()},
-                               {"step", *resumed_at},
-                               {"conformed_arrays", conformed}};
-  write_json_file(options.out_dir / "summary.json", summary);
-  return summary;
-}
+  nlohmann::json summary_json(double wall) const {
+    const StateMeasures& m = sim_.measures();
+    const double particle_steps = static_cast<double>(sim_.particles().size()) * sim_.clock().step;
+    const double initial_energy = start_.initial_energy;
+    nlohmann::json summary = {
+        {"case", options_.case_name},
+        {"scene", scene_.resolved},
+        {"status", status_},
+        {"steps", sim_.clock().step},
+        {"time", sim_.clock().time},
+        {"wall_seconds", wall},
+        {"particle_steps_per_second", wall > 0.0 ? particle_steps / wall : 0.0},
+        {"particles", sim_.particles().size()},
+        {"threads", std::max(1, options_.threads)},
+        {"state_hash", hash_hex(sim_.state_hash())},
+        {"first_kick", probes_ ? first_kick_json(probes_->log()) : nlohmann::json(nullptr)},
+        {"events",
+         {{"total", probes_ ? probes_->log().size() : 0},
+          {"by_probe", probes_ ? nlohmann::json(probes_->event_counts()) : nlohmann::json::object()}}},
+        {"metrics",
+         {{"kinetic_energy", m.kinetic_energy},
+          {"gravitational_energy", m.gravitational_energy},
+          {"stored_energy", m.stored_energy},
+          {"dissipated_energy", sim_.dissipated_energy()},
+          {"initial_total_energy", initial_energy},
+          {"energy_budget_residual", m.total_energy() + sim_.dissipated_energy() - initial_energy},
+          {"last_dt", sim_.clock().last_dt}}},
+        {"outputs",
+         {{"series", "series.csv"},
+          {"events", "events.jsonl"},
+          {"checkpoints", checkpoints_->summary()},
+          {"frames", frames_->frames_written() > 0 ? frame_stem_ + ".xdmf" : ""},
+          {"frames_written", frames_->frames_written()}}},
+        {"version", KICKSCOPE_VERSION}};
+    summary["metrics"].update(metrics_->json(scene_));
+    if (probes_ && probes_->energy())
+      summary["metrics"]["energy_residual_transfers"] = probes_->energy()->residual_transfers();
+    if (!reason_.empty()) summary["reason"] = reason_;
+    if (start_.resumed_at())
+      summary["resumed_from"] = {{"checkpoint", options_.resume_from.string()},
+                                 {"step", *start_.resumed_at()},
+                                 {"conformed_arrays", start_.conformed}};
+    return summary;
+  }
+
+  const Scene& scene_;
+  const RunOptions& options_;
+  Start<Dim> start_;
+  Simulation<Dim>& sim_;
+  std::unique_ptr<ProbeSet<Dim>> probes_;
+  ObserverChain<Dim> observers_;
+  const std::optional<std::int64_t> continued_;
+  const std::string frame_stem_;
+  std::optional<SeriesWriter> series_;
+  std::optional<EventFile> events_;
+  std::optional<CheckpointRing<Dim>> checkpoints_;
+  std::optional<FrameWriter> frames_;
+  std::optional<RunMetrics<Dim>> metrics_;
+  std::vector<double> row_;
+  double next_frame_time_ = 0.0;
+  std::size_t kicks_seen_ = 0;
+  std::string status_ = "completed", reason_;
+};
 
 }  // namespace
 
@@ -362,8 +271,8 @@ std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_
   }
   const std::string bound =
       at_most < std::numeric_limits<std::int64_t>::max() ? fmt::format(" at or before step {}", at_most) : "";
-  throw IoError(fmt::format("cannot resume (or replay): no usable checkpoint{} in {} (it has {})", bound,
-                            (run_dir / "checkpoints").string(), files.size()));
+  throw CheckpointError(fmt::format("cannot resume (or replay): no usable checkpoint{} in {} (it has {})", bound,
+                                    (run_dir / "checkpoints").string(), files.size()));
 }
 
 nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint) {
@@ -373,85 +282,15 @@ nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint) {
 
 template <int Dim>
 RunOutcome run_scene(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra) {
-  return {run_dimension<Dim>(scene, options, extra)};
+  omp_set_num_threads(std::max(1, options.threads));
+  std::filesystem::create_directories(options.out_dir);
+  return {CaseRun<Dim>(scene, options, extra).run()};
 }
 template RunOutcome run_scene<2>(const Scene&, const RunOptions&, const ExtraObserver<2>&);
 template RunOutcome run_scene<3>(const Scene&, const RunOptions&, const ExtraObserver<3>&);
 
 RunOutcome run_case(const Scene& scene, const RunOptions& options) {
   return scene.dimension == 3 ? run_scene<3>(scene, options, {}) : run_scene<2>(scene, options, {});
-}
-
-std::string format_summary(const nlohmann::json& s, const std::filesystem::path& out_dir) {
-  const nlohmann::json& scene = s["scene"];
-  const nlohmann::json& m = s["metrics"];
-  std::string text;
-  text += fmt::format("kickscope run  {}  ({}D, {} particles)\n", s["scene"]["name"].get<std::string>(),
-                      scene["domain"]["size"].size(), s["particles"].get<long long>());
-  text += "  variant     " + describe_solver(scene) + "\n";
-  text += "  material    " + describe_material(scene) + "\n";
-  text += fmt::format("  status      {} at t = {:.4g} s after {} steps{}\n", s["status"].get<std::string>(),
-                      s["time"].get<double>(), s["steps"].get<long long>(),
-                      s.contains("reason") ? ": " + s["reason"].get<std::string>() : "");
-  text += fmt::format("  speed       {:.2f} s wall, {} particle-steps/s on {} thread(s)\n",
-                      s["wall_seconds"].get<double>(), with_si_prefix(s["particle_steps_per_second"].get<double>(), ""),
-                      s["threads"].get<int>());
-  text += fmt::format(
-      "  energy      kinetic {:.4g} J, gravitational {:.4g} J, stored {:.4g} J, dissipated {:.4g} J\n",
-      m["kinetic_energy"].get<double>(), m["gravitational_energy"].get<double>(),
-      m["stored_energy"].get<double>(), m["dissipated_energy"].get<double>());
-  text += fmt::format(
-      "              budget residual E + D - E0 = {:.4g} J (E0 = {:.6g} J){}\n",
-      m["energy_budget_residual"].get<double>(), m["initial_total_energy"].get<double>(),
-      m.contains("energy_residual_transfers")
-          ? fmt::format(", of it the transfers {:.4g} J", m["energy_residual_transfers"].get<double>())
-          : "");
-  text += fmt::format("  extremes    J in [{:.4f}, {:.4f}], max speed {:.3f} m/s, max effective CFL {:.3f}\n",
-                      m["min_J"].get<double>(), m["max_J"].get<double>(), m["max_speed"].get<double>(),
-                      m["max_effective_cfl"].get<double>());
-  auto number_or_dash = [](const nlohmann::json& value) {
-    return value.is_null() ? std::string("-") : fmt::format("{:.3g}", value.get<double>());
-  };
-  text += fmt::format("  metrics     survived {:.4g} s, energy budget error {}, peak memory {}\n",
-                      m["time_survived"].get<double>(), number_or_dash(m["energy_budget_error"]),
-                      with_si_prefix(m["peak_memory_bytes"].get<double>(), "B"));
-  text += fmt::format(
-      "  late 10 %   hydrostatic error {} (dynamic column weight {}), checkerboard {}, packing over-fill {}\n",
-      number_or_dash(m["hydrostatic_error_late"]), number_or_dash(m["hydrostatic_error_dynamic_late"]),
-      number_or_dash(m["checkerboard_index_late"]), number_or_dash(m["packing_overfill_late"]));
-  if (m.contains("oscillation_period_error"))
-    text +=
-        fmt::format("  reference   oscillation period {} s against 4 H / c = {:.4g} s: error {}\n",
-                    number_or_dash(m["oscillation_period"]), m["oscillation_period_reference"].get<double>(),
-                    number_or_dash(m["oscillation_period_error"]));
-  if (m.contains("surge_front_error"))
-    text += fmt::format(
-        "  reference   surge front against Martin & Moyce: RMS error {} a over {} of their points\n",
-        number_or_dash(m["surge_front_error"]), m["surge_front_points"].get<int>());
-  const nlohmann::json& kick = s["first_kick"];
-  if (s["scene"]["probes"]["enabled"].get<bool>()) {
-    std::string counts;
-    for (const auto& [probe, count] : s["events"]["by_probe"].items())
-      if (count.get<int>() > 0)
-        counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", probe, count.get<int>());
-    text += fmt::format("  events      {} in events.jsonl{}\n", s["events"]["total"].get<long long>(),
-                        counts.empty() ? "" : " (" + counts + ")");
-    text += kick.is_null()
-                ? std::string("  first kick  none\n")
-                : fmt::format("  first kick  step {}, t = {:.5g} s: {}\n", kick["step"].get<long long>(),
-                              kick["time"].get<double>(), kick["message"].get<std::string>());
-  }
-  text += fmt::format("  state hash  {}\n", s["state_hash"].get<std::string>());
-  text += fmt::format(
-      "  output      {}/  summary.json, series.csv, events.jsonl{}{}\n", out_dir.string(),
-      s["outputs"]["frames_written"].get<int>() > 0
-          ? fmt::format(", {} ({} frames)", s["outputs"]["frames"].get<std::string>(),
-                        s["outputs"]["frames_written"].get<int>())
-          : "",
-      s["outputs"]["checkpoints"]["written"].get<int>() > 0
-          ? fmt::format(", checkpoints/ ({} written)", s["outputs"]["checkpoints"]["written"].get<int>())
-          : "");
-  return text;
 }
 
 }  // namespace ks

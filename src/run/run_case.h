@@ -1,6 +1,8 @@
 #pragma once
-// `kickscope run`: one scene from its start to its end time (or its blow-up), writing the files of the
-// ARCHITECTURE.md contract into the output folder: summary.json, series.csv, frames.h5 + frames.xdmf.
+// Running a case (`kickscope run`): the engine, its observers (the probes and any extra one, such as a
+// replay's tracer) and its output files wired together: one scene from its start (or a checkpoint) to its
+// end time, a blow-up or the policy's stop, writing summary.json, series.csv, events.jsonl, checkpoints/
+// and the frames into the output folder (docs/files.md).
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -50,8 +52,5 @@ std::filesystem::path newest_usable_checkpoint(
     std::int64_t at_most = std::numeric_limits<std::int64_t>::max());
 // The resolved scene a checkpoint was written by.
 nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint);
-
-// The one-screen human summary printed at the end of `kickscope run`.
-std::string format_summary(const nlohmann::json& summary, const std::filesystem::path& out_dir);
 
 }  // namespace ks

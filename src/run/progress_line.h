@@ -1,0 +1,30 @@
+#pragma once
+// The live progress line of `kickscope run` on a terminal (stderr): simulated time, step, steps per second
+// and the time left, at most twice a second.
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+
+namespace ks {
+
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
+  void update(double time, double end_time, std::int64_t steps, double wall) {
+    if (!enabled_ || wall - last_ < 0.5) return;
+    last_ = wall;
+    const double rate = steps / std::max(wall, 1e-9);
+    const double eta = time > 0.0 ? wall * (end_time - time) / time : 0.0;
+    std::fprintf(stderr, "\r  t = %.4f / %.4g s   step %lld   %.0f steps/s   ETA %.0f s   ", time, end_time,
+                 static_cast<long long>(steps), rate, eta);
+  }
+  void finish() {
+    if (enabled_) std::fprintf(stderr, "\r%80s\r", "");
+  }
+
+ private:
+  bool enabled_;
+  double last_ = -1.0;
+};
+
+}  // namespace ks
