@@ -127,34 +127,9 @@ struct Plan {
   Scene scene;
 };
 
-template <int Dim>
-nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
-  const bool what_if = !request.overrides.empty();
-  const std::int64_t start = checkpoint_step(plan.checkpoint);
-  RunOptions options{plan.out, plan.checkpoint.string(), request.threads, false, plan.checkpoint, false, plan.to};
-  options.conform_arrays = what_if;
-
-  TraceRegion region = event_region(plan.event.is_object() ? plan.event["where"] : nlohmann::json(nullptr),
-                                    plan.scene.cell_size);
-  if (!request.region.empty()) {
-    region.min.assign(request.region.begin(), request.region.begin() + Dim);
-    region.max.assign(request.region.begin() + Dim, request.region.end());
-  }
-  const std::int64_t anchor = plan.event.is_object() ? plan.event["step"].get<std::int64_t>() : plan.to;
-  const std::int64_t trace_first = std::max(start + 1, anchor - request.trace_steps);
-  const bool tracing = request.trace_steps > 0 && static_cast<int>(region.min.size()) == Dim;
-  TraceRecorder<Dim> tracer(region, request.margin_cells, trace_first, plan.to);
-  StageHashRecorder<Dim> stage_hashes;
-  ObserverChain<Dim> observers;
-  observers.add(&stage_hashes);
-  if (tracing) observers.add(&tracer);
-  const nlohmann::json summary =
-      run_scene<Dim>(plan.scene, options, {&observers, tracing ? TraceRecorder<Dim>::needs() : ObservedFields{}})
-          .summary;
-
-  // Every step the replay and the run both recorded, compared (a what-if is expected to differ).
-  const Series original = read_series(request.run_dir / "series.csv");
-  const Series replayed = read_series(plan.out / "series.csv");
+// Every step the replay and the run both recorded, compared (a what-if is expected to differ): how many,
+// and the first whose state hash differs (null when none).
+nlohmann::json hash_check(const Series& original, const Series& replayed) {
   std::int64_t compared = 0;
   nlohmann::json first_mismatch = nullptr;
   for (const auto& [step, fields] : replayed.rows) {
@@ -164,40 +139,124 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
     if (match->second.back() != fields.back() && first_mismatch.is_null())
       first_mismatch = {{"step", step}, {"run", match->second.back()}, {"replay", fields.back()}};
   }
-  if (!first_mismatch.is_null() && !what_if) {
-    // The run kept one hash per step; a second replay to the mismatch, compared stage by stage with the
-    // first, tells a nondeterministic replay (and where) from a run made some other way.
-    const std::int64_t step = first_mismatch["step"];
-    RunOptions again = options;
-    again.out_dir = plan.out / "second-replay";
-    again.end_step = step;
-    StageHashRecorder<Dim> second;
-    run_scene<Dim>(plan.scene, again, {&second, {}});
-    std::filesystem::remove_all(again.out_dir);
-    const std::optional<Divergence> divergence = first_divergence(stage_hashes.hashes(), second.hashes());
-    if (divergence) {
-      first_mismatch["diverging_stage"] = {{"step", divergence->step},
-                                           {"stage", to_string(divergence->stage)},
-                                           {"in", divergence->in_particles ? "particles" : "grid"}};
-      first_mismatch["finding"] = fmt::format(
-          "the replay is not deterministic: two replays from the same checkpoint first differ at step {}, "
-          "stage {}, in the {}",
-          divergence->step, to_string(divergence->stage), divergence->in_particles ? "particles" : "grid");
-    } else {
-      nlohmann::json made_by = nullptr;
-      std::ifstream in(request.run_dir / "summary.json");
-      if (in) {
-        const nlohmann::json run = nlohmann::json::parse(in, nullptr, false);
-        if (run.is_object()) made_by = {{"version", run.value("version", "")}, {"threads", run.value("threads", 0)}};
-      }
-      first_mismatch["run_made_by"] = made_by;
-      first_mismatch["finding"] = fmt::format(
-          "two replays agree stage by stage through step {}; the run differs from both there, so it was made "
-          "another way (another build, machine or a changed checkpoint); the run kept one hash a step, so "
-          "the stage cannot be told",
-          step);
-    }
+  return {{"steps_compared", compared}, {"first_mismatch", first_mismatch}};
+}
+
+// The run kept one hash per step; a second replay to the mismatch, compared stage by stage with the first,
+// tells a nondeterministic replay (and where) from a run made some other way. Adds its finding to
+// `first_mismatch`.
+template <int Dim>
+void explain_mismatch(const ReplayRequest& request, const Plan& plan, const RunOptions& options,
+                      const StageHashes& first, nlohmann::json& first_mismatch) {
+  const std::int64_t step = first_mismatch["step"];
+  RunOptions again = options;
+  again.out_dir = plan.out / "second-replay";
+  again.end_step = step;
+  StageHashRecorder<Dim> second;
+  run_scene<Dim>(plan.scene, again, {&second, {}});
+  std::filesystem::remove_all(again.out_dir);
+  if (const std::optional<Divergence> divergence = first_divergence(first, second.hashes())) {
+    const char* in = divergence->in_particles ? "particles" : "grid";
+    first_mismatch["diverging_stage"] = {
+        {"step", divergence->step}, {"stage", to_string(divergence->stage)}, {"in", in}};
+    first_mismatch["finding"] = fmt::format(
+        "the replay is not deterministic: two replays from the same checkpoint first differ at step {}, "
+        "stage {}, in the {}",
+        divergence->step, to_string(divergence->stage), in);
+    return;
   }
+  nlohmann::json made_by = nullptr;
+  std::ifstream in(request.run_dir / "summary.json");
+  if (in) {
+    const nlohmann::json run = nlohmann::json::parse(in, nullptr, false);
+    if (run.is_object()) made_by = {{"version", run.value("version", "")}, {"threads", run.value("threads", 0)}};
+  }
+  first_mismatch["run_made_by"] = made_by;
+  first_mismatch["finding"] = fmt::format(
+      "two replays agree stage by stage through step {}; the run differs from both there, so it was made "
+      "another way (another build, machine or a changed checkpoint); the run kept one hash a step, so the "
+      "stage cannot be told",
+      step);
+}
+
+// A what-if's findings: its verdict on the kick, how every probe's series and the event counts differ.
+void add_what_if(const ReplayRequest& request, const Plan& plan, const nlohmann::json& summary,
+                 const Series& original, const Series& replayed, std::int64_t start, nlohmann::json& report) {
+  const nlohmann::json& kick = summary["first_kick"];
+  report["conformed_arrays"] = summary["resumed_from"]["conformed_arrays"];
+  report["verdict"] = kick.is_object()
+                          ? fmt::format("still kicks, at step {} ({} particles)", kick["step"].get<long long>(),
+                                        kick["region"]["particle_count"].get<long long>())
+                          : fmt::format("no kick through step {} (status {})", summary["steps"].get<long long>(),
+                                        summary["status"].get<std::string>());
+  report["probe_differences"] = series_differences(original, replayed, start);
+  report["event_counts"] = {{"run", event_counts(read_events(request.run_dir / "events.jsonl"), start, plan.to)},
+                            {"replay", event_counts(read_events(plan.out / "events.jsonl"), start, plan.to)}};
+}
+
+// trace.h5 and what it found: the first step and stage a region quantity left its bounds, the first of
+// each kind, the peaks.
+template <int Dim>
+nlohmann::json trace_report(const ReplayRequest& request, const Plan& plan, const TraceRecorder<Dim>& tracer) {
+  write_trace(plan.out / "trace.h5", tracer.trace(),
+              {{"run", request.run_dir.string()},
+               {"checkpoint", plan.checkpoint.filename().string()},
+               {"event", plan.event.is_object() ? plan.event["message"].get<std::string>() : "a window"},
+               {"what_if", nlohmann::json(request.overrides).dump()},
+               {"scene", plan.scene.resolved.dump()}});
+  const TraceBounds bounds = trace_bounds(plan.scene);
+  const nlohmann::json findings = tracer.findings(bounds);
+  const std::vector<std::int64_t>& steps = tracer.trace().steps;
+  return {{"file", "trace.h5"},
+          {"steps", steps.empty() ? nlohmann::json(nullptr) : nlohmann::json{steps.front(), steps.back()}},
+          {"particles", tracer.trace().particle_ids.size()},
+          {"nodes", tracer.trace().node_positions.size() / Dim},
+          {"margin_cells", request.margin_cells},
+          {"bounds",
+           {{"acceleration", bounds.acceleration},
+            {"J", {bounds.J_min, bounds.J_max}},
+            {"speed", bounds.speed},
+            {"cfl", bounds.cfl}}},
+          {"first_out_of_bounds", findings["first_out_of_bounds"]},
+          {"first_of_each", findings["first_of_each"]},
+          {"peaks", findings["peaks"]}};
+}
+
+// The region the trace follows: the event's, or the request's box.
+template <int Dim>
+TraceRegion trace_region(const ReplayRequest& request, const Plan& plan) {
+  TraceRegion region = event_region(plan.event.is_object() ? plan.event["where"] : nlohmann::json(nullptr),
+                                    plan.scene.cell_size);
+  if (!request.region.empty()) {
+    region.min.assign(request.region.begin(), request.region.begin() + Dim);
+    region.max.assign(request.region.begin() + Dim, request.region.end());
+  }
+  return region;
+}
+
+template <int Dim>
+nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
+  const bool what_if = !request.overrides.empty();
+  const std::int64_t start = checkpoint_step(plan.checkpoint);
+  RunOptions options{plan.out, plan.checkpoint.string(), request.threads, false, plan.checkpoint, false, plan.to};
+  options.conform_arrays = what_if;
+
+  const TraceRegion region = trace_region<Dim>(request, plan);
+  const std::int64_t anchor = plan.event.is_object() ? plan.event["step"].get<std::int64_t>() : plan.to;
+  const bool tracing = request.trace_steps > 0 && static_cast<int>(region.min.size()) == Dim;
+  TraceRecorder<Dim> tracer(region, request.margin_cells, std::max(start + 1, anchor - request.trace_steps), plan.to);
+  StageHashRecorder<Dim> stage_hashes;
+  ObserverChain<Dim> observers;
+  observers.add(&stage_hashes);
+  if (tracing) observers.add(&tracer);
+  const ObservedFields needs = tracing ? TraceRecorder<Dim>::needs() : ObservedFields{};
+  const nlohmann::json summary = run_scene<Dim>(plan.scene, options, {&observers, needs}).summary;
+
+  const Series original = read_series(request.run_dir / "series.csv");
+  const Series replayed = read_series(plan.out / "series.csv");
+  nlohmann::json hashes = hash_check(original, replayed);
+  if (!hashes["first_mismatch"].is_null() && !what_if)
+    explain_mismatch<Dim>(request, plan, options, stage_hashes.hashes(), hashes["first_mismatch"]);
 
   nlohmann::json report = {
       {"run", request.run_dir.string()},
@@ -207,7 +266,7 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
       {"to_step", summary["steps"]},
       {"event", plan.event},
       {"what_if", request.overrides},
-      {"hash_check", {{"steps_compared", compared}, {"first_mismatch", first_mismatch}}},
+      {"hash_check", hashes},
       {"status", summary["status"]},
       {"first_kick", summary["first_kick"]},
       {"events", summary["events"]},
@@ -216,46 +275,13 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
     const nlohmann::json& kick = summary["first_kick"];
     report["kick_reproduced"] = kick.is_object() && kick["step"] == plan.event["step"];
   }
-  if (what_if) {
-    const nlohmann::json& kick = summary["first_kick"];
-    report["conformed_arrays"] = summary["resumed_from"]["conformed_arrays"];
-    report["verdict"] = kick.is_object()
-                            ? fmt::format("still kicks, at step {} ({} particles)", kick["step"].get<long long>(),
-                                          kick["region"]["particle_count"].get<long long>())
-                            : fmt::format("no kick through step {} (status {})", summary["steps"].get<long long>(),
-                                          summary["status"].get<std::string>());
-    report["probe_differences"] = series_differences(original, replayed, start);
-    report["event_counts"] = {
-        {"run", event_counts(read_events(request.run_dir / "events.jsonl"), start, plan.to)},
-        {"replay", event_counts(read_events(plan.out / "events.jsonl"), start, plan.to)}};
-  }
+  if (what_if) add_what_if(request, plan, summary, original, replayed, start, report);
   if (tracing) {
-    write_trace(plan.out / "trace.h5", tracer.trace(),
-                {{"run", request.run_dir.string()},
-                 {"checkpoint", plan.checkpoint.filename().string()},
-                 {"event", plan.event.is_object() ? plan.event["message"].get<std::string>() : "a window"},
-                 {"what_if", nlohmann::json(request.overrides).dump()},
-                 {"scene", plan.scene.resolved.dump()}});
-    const TraceBounds bounds = trace_bounds(plan.scene);
-    const nlohmann::json findings = tracer.findings(bounds);
-    const std::vector<std::int64_t>& steps = tracer.trace().steps;
-    report["trace"] = {{"file", "trace.h5"},
-                       {"steps", steps.empty() ? nlohmann::json(nullptr) : nlohmann::json{steps.front(), steps.back()}},
-                       {"particles", tracer.trace().particle_ids.size()},
-                       {"nodes", tracer.trace().node_positions.size() / Dim},
-                       {"margin_cells", request.margin_cells},
-                       {"bounds",
-                        {{"acceleration", bounds.acceleration},
-                         {"J", {bounds.J_min, bounds.J_max}},
-                         {"speed", bounds.speed},
-                         {"cfl", bounds.cfl}}},
-                       {"first_out_of_bounds", findings["first_out_of_bounds"]},
-                       {"first_of_each", findings["first_of_each"]},
-                       {"peaks", findings["peaks"]}};
+    report["trace"] = trace_report<Dim>(request, plan, tracer);
     report["outputs"]["trace"] = "trace.h5";
   } else {
-    report["trace"] = {{"skipped", request.trace_steps <= 0 ? "--trace-steps 0"
-                                                            : "the event names no region: give --region"}};
+    report["trace"] = {
+        {"skipped", request.trace_steps <= 0 ? "--trace-steps 0" : "the event names no region: give --region"}};
   }
   write_json_file(plan.out / "replay.json", report);
   return report;
