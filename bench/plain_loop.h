@@ -1,5 +1,5 @@
 #pragma once
-// The yardstick the speed targets are stated against (issue 2): a plain scalar loop of bspline2 + APIC + J
+// The yardstick the speed targets are stated against: a plain scalar loop of bspline2 + APIC + J
 // on the reference case's column, written the straightforward way (one array per component, the whole
 // grid cleared and updated every step, fixed dt, walls as zero normal velocity). It shares no code with
 // the engine on purpose: run beside the engine on the same machine at the same moment, it turns a noisy

@@ -3,7 +3,7 @@
 // stage of every traced step, kept in memory and written to trace.h5 (trace_hdf5.cpp), and the first
 // step and stage at which a region quantity leaves its bounds.
 //
-// What is recorded where (stepper/stage_observer.h for the stages):
+// What is recorded where (engine/simulation/stage_observer.h for the points):
 //   particles, at after_p2g, after_grid_update, after_g2p, end_of_step: position, velocity, J, pressure
 //     P(J), stress -P I + viscous(L), mass, volume J V0, cell, the stencil's base node and weights; at
 //     after_g2p also the acceleration (v after G2P - v before) / dt.

@@ -6,7 +6,7 @@ namespace ks {
 
 namespace {
 
-// The metrics of summary.json (run_case.cpp and the per-run metrics of issue 5) and the run-level numbers
+// The metrics of summary.json (src/run/run_case.cpp and src/run/run_metrics.h) and the run-level numbers
 // a report adds (wall_seconds, particle_steps_per_second).
 const std::map<std::string, MetricInfo>& known_metrics() {
   static const std::map<std::string, MetricInfo> table = {

@@ -110,7 +110,7 @@ std::vector<KickEvent> kick_events(const std::filesystem::path& file) {
 }
 
 // A frame's pressures against depth below the top particle of their cell column, with the
-// column-weight reference of PROBLEM.md (src/analysis/hydrostatic.h), for pressure_depth.py.
+// column-weight reference of docs/physics.md (src/engine/analysis/hydrostatic.h), for pressure_depth.py.
 void write_pressure_depth(const Frame& frame, const SceneFacts& facts, const std::filesystem::path& file) {
   Particles<2> particles;
   particles.position.resize(frame.count);

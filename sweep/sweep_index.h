@@ -30,7 +30,7 @@ class SweepIndex {
   void write(bool now);
   // "12/24 done (4 reused), 2 running, 1 failed, ETA 1 min 20 s" for the progress line.
   std::string progress(int parallel_runs) const;
-  // 0 when every run has a summary, 1 when some failed (ARCHITECTURE.md exit codes).
+  // 0 when every run has a summary, 1 when some failed (docs/cli.md, exit codes).
   int exit_code() const;
   // How many runs have a summary.json (finished now or reused).
   std::size_t summaries() const;

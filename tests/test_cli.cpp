@@ -1,4 +1,4 @@
-// The `kickscope run` contract of ARCHITECTURE.md, checked on the real binary: exit codes, the keys of
+// The `kickscope run` contract of docs/cli.md and docs/files.md, checked on the real binary: exit codes, the keys of
 // summary.json, no output at all on bad input, and --end-time.
 #include <stdlib.h>
 #include <sys/wait.h>

@@ -1,4 +1,4 @@
-// Determinism (ARCHITECTURE.md, "Deterministic, always"): the same scene gives bit-identical states at every
+// Determinism (docs/architecture.md, "Determinism"): the same scene gives bit-identical states at every
 // step, whatever the OpenMP thread count and from one run to the next. Compared step by step through the
 // state hash, so that a difference is caught where it starts, not only if it survives to the end.
 #include <omp.h>

@@ -1,4 +1,4 @@
-// Fluid materials: the equations of state against their closed forms (PROBLEM.md, "Formulas") and against
+// Fluid materials: the equations of state against their closed forms (docs/physics.md) and against
 // their own energy and tangent modulus by central differences; the hydrostatic J against the equation of
 // equilibrium it solves; Newtonian viscosity in plane strain against the 3D deviator it stands for.
 #include <catch2/catch.hpp>
@@ -22,7 +22,7 @@ constexpr double eps = std::numeric_limits<double>::epsilon();
 struct NamedEos {
   std::string name;
   ks::AnyEos eos;
-  // P(J) written out from PROBLEM.md, independently of the code under test.
+  // P(J) written out from docs/physics.md, independently of the code under test.
   std::function<double(double)> closed_form_pressure;
 };
 

@@ -1,4 +1,4 @@
-// The packing correction (stepper/packing_correction.h): particles packed closer than their volumes
+// The packing correction (engine/stages/packing_correction.h): particles packed closer than their volumes
 // allow are spread until they fill them; a uniformly filled region, compressed or not, is left alone.
 #include <algorithm>
 #include <catch2/catch.hpp>

@@ -2,7 +2,7 @@
 
 usage: pressure_depth.py FRAME.csv OUT.png TIME RHO0 G H NAME   (H: the column height, rho0 g H the scale)
 FRAME.csv (written by kickscope render): x, y, depth (below the top particle of the particle's cell
-column), pressure, column_weight_pressure (PROBLEM.md's EOS-free reference: g times the mass above).
+column), pressure, column_weight_pressure (the EOS-free reference of docs/physics.md: g times the mass above).
 """
 import csv
 import math

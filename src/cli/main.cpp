@@ -1,5 +1,5 @@
 // kickscope: find, replay and fix the kinematic anomaly of MPM. Exit codes: 0 run finished (whatever
-// the physics did; a sweep: every run did), 2 bad input, 1 anything else (ARCHITECTURE.md).
+// the physics did; a sweep: every run did), 2 bad input, 1 anything else (docs/cli.md).
 #include <fmt/format.h>
 #include <unistd.h>
 

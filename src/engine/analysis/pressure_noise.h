@@ -7,7 +7,7 @@
 //                       nodes with mass): the cell-scale oscillation a smooth field does not have. The
 //                       kernel is fixed, whatever the scheme's, so that variants are measured alike.
 //   hydrostatic error   RMS of (P_p - P_hyd) / (rho0 g H), P_hyd the column-weight reference of
-//                       PROBLEM.md (analysis/hydrostatic.h); near 0 only for water at rest.
+//                       docs/physics.md (analysis/hydrostatic.h); near 0 only for water at rest.
 //   dynamic hydrostatic error  the same against the dynamic column weight (each mass above weighing
 //                       m (|g| + a), a its upward acceleration), when the accelerations are given: what
 //                       is left of the error once a slosh's accelerations are accounted for.
@@ -16,7 +16,7 @@
 //                       phi_i = sum_p w_ip J_p V0_p / h^d the volume fraction the particles claim (walls
 //                       folded by their images): 0 while the particles fill the space their volumes say,
 //                       whatever their compression; particles packed closer than J says raise it
-//                       (stepper/packing_correction.h).
+//                       (stages/packing_correction.h).
 // The pressure-noise probe and the run's late-time metrics both measure through this class.
 #include <algorithm>
 #include <cmath>

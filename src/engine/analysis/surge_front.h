@@ -1,7 +1,7 @@
 #pragma once
 // The surge front of a dam break against Martin & Moyce (1952), column width a and height 2a against
 // the back wall x = 0 (cases/martin_moyce.json; the scene's "reference" checks the geometry): their
-// front Z = x / a measured from the back wall, against T = t sqrt(2 g / a) (shared/PROBLEM.md).
+// front Z = x / a measured from the back wall, against T = t sqrt(2 g / a) (docs/physics.md, "Validation data").
 // The run's front is the leading particle's x plus half a particle spacing (the particle's extent, so
 // that Z = 1 at the start), read at each of their times by linear interpolation between steps.
 #include <algorithm>
@@ -18,7 +18,7 @@ struct SurgeFrontPoint {
   double T, Z;  // t sqrt(2 g / a), x / a
 };
 
-// Martin & Moyce (1952), the 2a-high column (PROBLEM.md, "Validation data no one here wrote").
+// Martin & Moyce (1952), the 2a-high column (docs/physics.md, "Validation data").
 inline constexpr std::array<SurgeFrontPoint, 15> kMartinMoyceFront{{{0.41, 1.11},
                                                                     {0.84, 1.22},
                                                                     {1.19, 1.44},

@@ -1,9 +1,10 @@
 #pragma once
-// How far apart the team's cores are, and what it decides. A shared host places the two vCPUs of this kind
-// of machine either on cores that share a cache (a cache line's round trip between them ~70-200 ns) or far
-// apart (~400-550 ns), and moves them every few minutes. Taking a partner's leftover work (core/shares.h)
-// pays in the first case and costs in the second, so the stepper measures the round trip now and then and
-// Shares reads the verdict. Neither the measure nor the verdict changes any result.
+// How far apart the team's cores are, and what it decides. A shared host may place two vCPUs on cores that
+// share a cache (a cache line's round trip between them of some 100 ns) or far apart (several hundred),
+// and may move them while a run goes on. Taking a partner's leftover work (engine/executor/shares.h) pays
+// in the first case and costs in the second, so the executor measures the round trip now and then and
+// Shares reads the verdict (bench/README.md has the measurements). Neither the measure nor the verdict
+// changes any result.
 #include <omp.h>
 
 #include <algorithm>
@@ -13,7 +14,7 @@
 
 namespace ks {
 
-// Above it the cores count as far apart: between the two clusters of round trips measured.
+// Above it the cores count as far apart: between the two clusters of round trips (bench/README.md).
 inline constexpr double far_apart_round_trip_ns = 300.0;
 
 // Whether a thread may take all the leftovers of a partner (near cores), or only help a partner that is
@@ -66,8 +67,7 @@ inline double team_round_trip_ns(int rounds, double give_up_seconds) {
 
 // Measures the round trip and sets cross_core_is_cheap from it; a team of one (one thread, or a call
 // from inside a parallel region) leaves it as it is. The better of two tries of 32 rounds, each given up
-// after 200 us: the first often finds the partner's vCPU just woken and slow (seen after an idle pause:
-// 200 us lost, then 70 ns rounds). Returns the round trip.
+// after 200 us: the first may find the partner's vCPU just woken and slow. Returns the round trip.
 inline double refresh_cross_core_verdict() {
   if (omp_get_max_threads() < 2) return 0.0;
   const double ns = std::min(team_round_trip_ns(32, 200e-6), team_round_trip_ns(32, 200e-6));

@@ -1,11 +1,10 @@
 #pragma once
 // How fast each thread works through particles, and the shares of the step's partition that follow from
-// it. The host often runs one vCPU slower than the other (another guest on its core): one thread was ~30 %
-// slower per particle for minutes at a time. Equal shares then leave the faster thread waiting at every
-// barrier, and taking its partner's work costs cache traffic when the cores are far apart
-// (core/shares.h); so the partition gives each thread a part of the particles in proportion to its
-// measured speed. The parts only decide which thread does which item, never what an item does: the
-// results are the same for any partition.
+// it. A shared host may run one vCPU slower than the other for minutes at a time; equal shares then leave
+// the faster thread waiting at every barrier, and taking its partner's work costs cache traffic when the
+// cores are far apart (engine/executor/shares.h). So the partition gives each thread a part of the
+// particles in proportion to its measured speed. The parts only decide which thread does which item, never
+// what an item does: the results are the same for any partition.
 #include <algorithm>
 #include <cstdint>
 #include <vector>

@@ -1,17 +1,12 @@
 #pragma once
-// Parallel passes over independent work items (particles, chunks of particles, node tiles): each
-// thread owns a contiguous share and works through it front to back; a thread done with its own share then
-// takes items its partners have not started. Owning a share keeps each item on the core that touched it in
-// the last pass (the step's passes split alike). A taken item is worked out of the partner's cache and
-// handed back to it in the next pass: cheap when the cores share a cache, dear when they sit far apart
-// (core/cross_core.h). So a thread takes all of a partner's leftovers while the cores are near, and when
-// they are far only helps a partner that still has more than half of its share to go (one the host has
-// slowed to less than half the speed). Two-thread speedup medians on the reference case (200-step windows
-// interleaved in one process; taking all leftovers / only from a partner that far behind / never):
-// - far (round trip ~470 ns): 1.30 / 1.47 / 1.52 (75 windows), 1.31 / 1.50 / 1.54 (60); one slow hour
-//   (one thread 870 instead of 780 us a step): 1.25 / 1.19 / - (60);
-// - near (~150 ns): 1.48 / 1.26 / 1.25 with the host loading us (63 windows), 1.79 / 1.80 / 1.76 quiet (59,
-//   the middle one taking from a partner with an eighth to go).
+// Parallel passes over independent work items (particles, chunks of particles, node tiles): each thread
+// owns a contiguous share and works through it front to back; a thread done with its own share then takes
+// items its partners have not started. Owning a share keeps each item on the core that touched it in the
+// last pass (the step's passes split alike). A taken item is worked out of the partner's cache, which is
+// cheap when the cores share a cache and dear when they sit far apart (engine/executor/cross_core.h): so a
+// thread takes all of a partner's leftovers while the cores are near, and when they are far only helps a
+// partner that still has more than half of its share to go (one the host has slowed to less than half the
+// speed). The measurements behind the rule are in bench/README.md.
 // Which thread does an item never changes what the item does, so the results are the same for any thread
 // count.
 #include <omp.h>

@@ -3,10 +3,10 @@
 // behind), and a spin sees the count within a cache line's round trip; but a partner the host has
 // descheduled, or another process wanting this core, must not face a thread that spins for a scheduler
 // quantum. So the wait spins for a while and then sleeps on a futex until the count is published; with
-// OMP_WAIT_POLICY=passive (a machine busy with other work, README) it sleeps at once, as libgomp's own
-// waits then do. Never sched_yield (std::atomic::wait does, before it sleeps): beside a busy process the
-// core then goes to that process for its whole time slice, and 0.1 s of the reference case took ~10 s
-// instead of ~2 s beside two busy loops. Counts only grow and are compared modulo 2^32.
+// OMP_WAIT_POLICY=passive (a machine busy with other work) it sleeps at once, as libgomp's own waits then
+// do. It never calls sched_yield (std::atomic::wait does, before it sleeps): beside a busy process that
+// hands the core away for a whole time slice (bench/README.md). Counts only grow and are compared modulo
+// 2^32.
 #include <linux/futex.h>
 #include <strings.h>
 #include <sys/syscall.h>

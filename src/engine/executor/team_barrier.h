@@ -1,10 +1,10 @@
 #pragma once
-// A barrier for the team of a parallel region, and the team jobs that run behind one. With the cores far
-// apart (core/cross_core.h) libgomp's barrier costs ~1.4 us and a parallel region's fork and join ~3 us
-// (measured here, two threads); a step has a dozen of them. This barrier costs one cache line's trip
-// (~0.2 us far): each thread counts its arrivals in a line of its own and waits, spinning a while and then
-// sleeping (core/spin_wait.h), until every other thread of the team has arrived as often. So
-// passes that follow each other can share one region, a barrier apart, instead of one region each.
+// A barrier for the team of a parallel region, and the team jobs that run behind one. Each thread counts
+// its arrivals in a cache line of its own and waits, spinning a while and then sleeping
+// (engine/executor/spin_wait.h), until every other thread of the team has arrived as often: one cache
+// line's trip, several times cheaper than libgomp's barrier and far cheaper than a region's fork and join
+// (bench/README.md). So passes that follow each other can share one region, a barrier apart
+// (engine/executor/executor.h).
 #include <omp.h>
 
 #include <algorithm>

@@ -119,8 +119,8 @@ class StencilsAhead {
   }
 
  private:
-  // GIMP's weights branch on where the particle sits in its cell, and formed ahead its stencils made
-  // the step ~5% slower (measured, any batch size): they are formed in place, one at a time.
+  // GIMP's weights branch on where the particle sits in its cell, and formed ahead its stencils make the
+  // step slower (bench/README.md): they are formed in place, one at a time.
   static constexpr std::ptrdiff_t batch = std::is_same_v<Kernel, GimpKernel> ? 1 : 8;
   const Kernel& kernel_;
   const std::vector<Vec<Dim>>& position_;
@@ -132,14 +132,14 @@ class StencilsAhead {
 };
 
 // Calls f(p, stencil of particle p) for every particle p < count, in parallel: the shares `bounds` gives
-// (core/shares.h; equal ones when empty), what a thread leaves taken by whoever is free, the stencils of
+// (engine/executor/shares.h; equal ones when empty), what a thread leaves taken by whoever is free, the stencils of
 // each run formed ahead. For updates that are each particle's own (gathers from the grid, moves), so any
 // split gives the same result; f may move particle p itself, whose stencil is formed before f sees it.
 template <int Dim, class Kernel, class F>
 void for_each_stencil_in_order(const Kernel& kernel, const std::vector<Vec<Dim>>& position, double h,
                                const IVec<Dim>& cells, std::ptrdiff_t count,
                                std::span<const std::ptrdiff_t> bounds, F&& f) {
-  constexpr std::ptrdiff_t run = 128;  // particles a claim takes: ~5 us of a G2P
+  constexpr std::ptrdiff_t run = 128;  // particles a claim takes: a few microseconds of a G2P
   const double inv_h = 1.0 / h;
   Shares shares = Shares::of(count, bounds);
 #pragma omp parallel

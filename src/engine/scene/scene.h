@@ -1,6 +1,6 @@
 #pragma once
 // A scene: the validated, fully defaulted description of one run (cases/*.json plus --set overrides).
-// Every algorithm choice lives in `solver`, so a variant is data (ARCHITECTURE.md, "Variants are data").
+// Every algorithm choice lives in `solver`, so a variant is data (docs/architecture.md, "Variants are data").
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -50,9 +50,9 @@ struct SolverSpec {
   DeformationKind deformation = DeformationKind::J;
   StabilizationKind stabilization = StabilizationKind::none;
   double small_mass_fraction = 0.0;  // nodes lighter than this fraction of rho0 h^d get no acceleration
-  double packing_correction = 0.0;   // beta of stepper/packing_correction.h; 0 = off
+  double packing_correction = 0.0;   // beta of stages/packing_correction.h; 0 = off
   bool packing_fill_gaps = false;    // the correction also closes under-filled gaps inside the fluid
-  double cell_J_diffusion = 0.0;     // delta of stepper/cell_averaged_j.h (cell_J only); 0 = off
+  double cell_J_diffusion = 0.0;     // delta of stages/cell_averaged_j.h (cell_J only); 0 = off
   double bulk_viscosity =
       0.0;  // alpha: artificial bulk viscosity alpha rho c_t h (materials/bulk_viscosity.h)
   double cfl = 0.2;

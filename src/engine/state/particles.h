@@ -1,8 +1,8 @@
 #pragma once
 // Particles as a structure of arrays. Optional arrays are allocated only when the scene needs them
-// (ARCHITECTURE.md, "Model only what the scene needs"): the affine matrix for APIC, the velocity
+// (docs/architecture.md, "Model only what the scene needs"): the affine matrix for APIC, the velocity
 // gradient for viscosity, the deformation gradient when the scheme tracks F rather than J.
-// The observed arrays are computed only for probes (stepper/stage_observer.h): they never feed back into
+// The observed arrays are computed only for probes (engine/simulation/stage_observer.h): they never feed back into
 // the motion, so they are not part of the state hash.
 #include <algorithm>
 #include <cstdint>

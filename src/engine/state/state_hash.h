@@ -1,8 +1,7 @@
 #pragma once
 // The state hash: 64-bit xxHash3 over the bytes of every particle array and the clock. Recorded every
 // step; a replay or a restart must reproduce it bit for bit.
-// It is a tree of two levels, so that the threads share the work (a single stream over the reference
-// case's 0.8 MB took ~40 us a step, serial, a tenth of a two-thread step): the particles go in blocks of
+// It is a tree of two levels, so that the threads share the work: the particles go in blocks of
 // `hash_block_particles`, each block's bytes of each array are hashed on their own, in parallel, and one
 // xxHash3 runs over those digests (block by block, the arrays in their fixed order) and the clock. The
 // blocks do not depend on the thread count, so neither does the hash.
