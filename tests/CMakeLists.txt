@@ -25,6 +25,7 @@ add_executable(kickscope_tests
   test_check.cpp
   test_shares.cpp
   test_reference_stepper.cpp
+  test_stages.cpp
 )
 target_link_libraries(kickscope_tests PRIVATE kickscope_run kickscope_replay kickscope_reports kickscope_sweep kickscope_check
                       Catch2::Catch2)
@@ -34,3 +35,6 @@ target_compile_definitions(kickscope_tests PRIVATE
 add_dependencies(kickscope_tests kickscope)
 # Tests run side by side (ctest -j): threads that spin while waiting would steal each other's cores.
 catch_discover_tests(kickscope_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME "the layers include only the layers below them"
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})

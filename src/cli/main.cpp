@@ -19,6 +19,7 @@
 #include "sweep/sweep.h"
 #include "run/run_case.h"
 #include "run/run_summary.h"
+#include "run/stage_plan.h"
 
 namespace {
 
@@ -118,6 +119,13 @@ int main(int argc, char** argv) {
   compare->add_option("--out", compare_out, "output folder (default: the folder given, when only one is)");
   compare->add_flag("--no-plots", compare_no_plots, "skip speed_error.png (matplotlib)");
 
+  std::string stages_case;
+  std::vector<std::string> stages_overrides;
+  CLI::App* stages = app.add_subcommand(
+      "stages", "print the stage list a scene's solver gives, and how the executor runs it with its probes");
+  stages->add_option("case", stages_case, "scene file (cases/*.json)")->required();
+  stages->add_option("--set", stages_overrides, "override a scene field, as for run (repeatable)");
+
   std::string render_dir;
   bool render_no_plots = false;
   CLI::App* render = app.add_subcommand(
@@ -159,6 +167,12 @@ int main(int argc, char** argv) {
                   report["survived"].size());
       std::printf("  output      %s/  report.json, report.md%s\n", out.string().c_str(),
                   report_options.plots ? ", speed_error.png" : "");
+      return 0;
+    });
+  }
+  if (stages->parsed()) {
+    return exit_code_of([&] {
+      std::fputs(ks::describe_stages(ks::load_scene(stages_case, stages_overrides)).c_str(), stdout);
       return 0;
     });
   }

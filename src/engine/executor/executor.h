@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -40,6 +41,24 @@ class Executor {
       if (runs_.empty() || runs_.back().team.empty()) runs_.push_back({});
       runs_.back().team.push_back(static_cast<TeamStage<Dim>*>(stage));
     }
+  }
+
+  // The plan, a line a run: "region: a, b, c" for team stages that share a parallel region, "serial: x"
+  // for a stage of its own, "observers: [point]" for a watched point.
+  std::vector<std::string> describe() const {
+    std::vector<std::string> lines;
+    for (const Run& run : runs_) {
+      if (run.point) {
+        lines.push_back(std::string("observers: [") + to_string(*run.point) + "]");
+      } else if (run.serial) {
+        lines.push_back("serial: " + run.serial->name());
+      } else {
+        std::string names;
+        for (const TeamStage<Dim>* stage : run.team) names += (names.empty() ? "" : ", ") + stage->name();
+        lines.push_back("region: " + names);
+      }
+    }
+    return lines;
   }
 
   // One step: every run in order, `at_point` called at each watched point.

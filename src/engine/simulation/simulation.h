@@ -32,6 +32,8 @@ class Simulation {
   void step();
   // The stage list a step follows: each stage's name, and the points as "[after_g2p]".
   std::vector<std::string> stage_names() const { return stages_.names(); }
+  // How the executor runs it for the observer set now (Executor::describe).
+  std::vector<std::string> execution_plan() const { return executor_.describe(); }
 
   // The step the next call to step() will take: fixed, or CFL h / max signal speed (and the viscous
   // limit), cut so as to land on the end time (the last two steps share what is left of less than two).
