@@ -6,7 +6,6 @@
 #include <map>
 #include <sstream>
 
-#include "engine/core/errors.h"
 #include "io/io_error.h"
 #include "io/checkpoint_hdf5.h"
 #include "io/summary.h"
@@ -295,7 +294,7 @@ nlohmann::json replay(const ReplayRequest& request) {
   if (request.event) {
     const std::vector<nlohmann::json> events = read_events(request.run_dir / "events.jsonl");
     if (*request.event < 0 || *request.event >= static_cast<int>(events.size()))
-      throw IoError(fmt::format("{}: no event {} (it has {})", (request.run_dir / "events.jsonl").string(),
+      throw ReplayError(fmt::format("{}: no event {} (it has {})", (request.run_dir / "events.jsonl").string(),
                                 *request.event, events.size()));
     plan.event = events[*request.event];
     const std::int64_t onset = plan.event["step"];
@@ -304,7 +303,7 @@ nlohmann::json replay(const ReplayRequest& request) {
     plan.name = fmt::format("replay-event-{}", *request.event);
   } else {
     if (!request.from || !request.to || plan.to <= plan.from)
-      throw IoError("replay: give --event K, or --from S --to S2 with S2 > S");
+      throw ReplayError("replay: give --event K, or --from S --to S2 with S2 > S");
     plan.name = fmt::format("replay-{}-{}", plan.from, plan.to);
   }
   if (!request.overrides.empty()) plan.name += "-whatif";
@@ -315,8 +314,8 @@ nlohmann::json replay(const ReplayRequest& request) {
   overrides.push_back("output.checkpoint_interval=0");  // a replay does not feed the run's ring
   plan.scene = parse_scene(checkpoint_scene(plan.checkpoint), overrides, "replay");
   if (!request.region.empty() && static_cast<int>(request.region.size()) != 2 * plan.scene.dimension)
-    throw SceneError("--region", fmt::format("{} numbers (min then max corner)", 2 * plan.scene.dimension),
-                     std::to_string(request.region.size()));
+    throw ReplayError(fmt::format("--region: expected {} numbers (min then max corner), found {}",
+                                  2 * plan.scene.dimension, request.region.size()));
   plan.out = request.run_dir / plan.name;
   std::filesystem::remove_all(plan.out);
   return plan.scene.dimension == 3 ? replay_window<3>(request, plan) : replay_window<2>(request, plan);

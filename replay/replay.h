@@ -8,10 +8,18 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace ks {
+
+// The replay layer's error: a request the run cannot serve as asked (no such event, no window, a region of
+// the wrong size). Bad input: exit code 2.
+class ReplayError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct ReplayRequest {
   std::filesystem::path run_dir;
@@ -29,8 +37,8 @@ struct ReplayRequest {
 };
 
 // Runs the replay into run_dir/replay-event-K (or replay-S-S2), writes replay.json there and returns
-// it. Throws IoError (no usable checkpoint early enough, no such event) or SceneError (a --set the
-// checkpoint cannot take).
+// it. Throws ReplayError (a request it cannot serve), IoError (no usable checkpoint early enough, an
+// unreadable run folder) or SceneError (a --set the checkpoint's scene cannot take).
 nlohmann::json replay(const ReplayRequest& request);
 
 }  // namespace ks

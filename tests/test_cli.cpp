@@ -201,3 +201,26 @@ TEST_CASE("the --end-time option sets the time the run ends at, to the last digi
   CHECK(summary["time"].get<double>() == Approx(end_time).epsilon(1e-12));
   CHECK(summary["scene"]["end_time"].get<double>() == end_time);
 }
+
+TEST_CASE("a replay the run cannot serve as asked is bad input: exit 2, the request named", "[cli]") {
+  TemporaryDirectory temporary;
+  const fs::path run = temporary.path() / "run";
+  REQUIRE(run_kickscope(case_file("column_oscillation"), run,
+                        "--threads 1 --end-time 0.01 --set output.checkpoint_interval=10")
+              .exit_code == 0);
+  const fs::path log = temporary.path() / "replay.log";
+  auto replay = [&](const std::string& args) {
+    const std::string command = shell_quoted(KICKSCOPE_BINARY) + " replay " + shell_quoted(run.string()) + " " +
+                                args + " > " + shell_quoted(log.string()) + " 2>&1";
+    const int status = std::system(command.c_str());
+    REQUIRE(WIFEXITED(status));
+    return WEXITSTATUS(status);
+  };
+  CHECK(replay("--event 999") == 2);
+  CHECK(read_text(log).find("no event 999") != std::string::npos);
+  CHECK(replay("--from 20 --to 10") == 2);
+  CHECK(read_text(log).find("--from S --to S2 with S2 > S") != std::string::npos);
+  CHECK(replay("--from 100 --to 120 --region 0,0,0.1") == 2);
+  CHECK(read_text(log).find("--region") != std::string::npos);
+  CHECK(replay("--from 100 --to 120") == 0);  // the ring keeps checkpoints 90..130
+}

@@ -31,6 +31,9 @@ int exit_code_of(Command&& command) {
   } catch (const ks::SceneError& error) {
     std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
     return 2;
+  } catch (const ks::ReplayError& error) {
+    std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
+    return 2;
   } catch (const ks::ReportInputError& error) {
     std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
     return 2;
