@@ -1,31 +1,43 @@
 #pragma once
-// The kick detector: the hallmark of the kinematic anomaly is a sudden, non-physical acceleration of a
-// region that is quiet now but was highly deformed earlier. Once per step, O(particles):
-//   1. candidates (flagged by the particle scan):
-//      - the hallmark: a particle that was quiet (RMS speed over the quiet window below
-//        quiet_speed_fraction sqrt(2 g H)), was highly deformed earlier (peak |grad v| above
-//        deformed_grad_v at least one quiet window ago), and is now accelerated above acceleration_g g;
-//      - any particle accelerated above strong_acceleration_g g (no flow in the box gives that), or
-//        faster than speed_factor sqrt(2 g H);
-//      - when the energy probe sees E + D rise past its threshold, the particles whose speed jumped
-//        most above their recent mean (where the energy from nowhere went).
-//   2. regions: candidates grouped by cell adjacency (cells touching at a face, edge or corner).
-//   3. a region with at least min_particles candidates, not overlapping a region reported within the
-//      last refractory_steps steps, is a kick: its event names the region (particle ids, cells, box), what
-//      triggered it (each signal against its threshold, and the other probes' events of the step) and
-//      its history (how quiet it was, how deformed it had been: peak |grad v| and when, peak cond(F)),
-//      with `hallmark` true when it was both quiet and once highly deformed.
-//   4. an impact is not a kick: when no energy appeared from nowhere and a particle that has been moving
-//      fast for the whole quiet window (its sustained speed u) is closing on the region from within a
-//      stencil's reach at speed u, with u max(u, c) / h at least the region's acceleration, and the region
-//      no faster than its recent speed plus u, the region is reported as an "impact" warning naming the
-//      arriving particle, not as a kick. A body arriving at u and stopped within a cell decelerates at
-//      about u^2 / h where the fluid gives way (the dam break's splash falling back down the walls at 4-5
-//      m/s, reports/kinematic-anomaly.md, mechanism E), and at about u c / h where its stiffness does not:
-//      the pressure rho c u of the water hammer (Joukowsky) stops it in the time h / c a sound wave takes
-//      to cross the cell, c = sqrt(K_t / rho) the region's sound speed (the surge's tip meeting the
-//      corner at 15 MPa). Neither gives the hit region more speed than u. probes.kick.explain_impacts =
-//      false reports them as kicks.
+// The kick detector: says when and where a kick happened, a sudden, non-physical acceleration of a region,
+// and whether it bears the hallmark of the kinematic anomaly: a region quiet now that was highly deformed
+// earlier. Once per step, at end_of_step after the other probes, O(particles).
+//
+// Inputs: the particle scan's candidates and per-particle histories (probes/particle_scan.h), the energy
+// probe's window rise of E + D (probes/energy_probe.h), the particles, the scene's scales (g, H and the
+// free-fall speed sqrt(2 g H)) and the thresholds of probes.kick (ProbesSpec::Kick).
+// Emits: for each region found, an event of probe `kick_detector`, signal `kick` (level kick) or `impact`
+// (level warning), that names the region (particle ids, cells, box), what triggered it (each signal against
+// its threshold, the strongest giving the event its value, and the other probes' events of the step) and
+// its history (how quiet it was, how deformed it had been: peak |grad v| and when, peak cond(F)), with
+// `hallmark` true when it was both quiet and once highly deformed. kicks() counts the kicks.
+//
+// The rule:
+//   1. Candidates, flagged by the particle scan:
+//      a. the hallmark: RMS speed over the quiet window below quiet_speed_fraction sqrt(2 g H), peak
+//         |grad v| above deformed_grad_v at least one quiet window ago, and now accelerated above
+//         acceleration_g g;
+//      b. accelerated above strong_acceleration_g g (no flow in the box gives that), or faster than
+//         speed_factor sqrt(2 g H);
+//      c. when E + D rises past the energy probe's threshold, the particles whose speed jumped most above
+//         their recent mean (at least half the largest jump): where the energy from nowhere went.
+//   2. Regions: candidates grouped by cell adjacency (cells touching at a face, an edge or a corner).
+//   3. A kick: a region of at least min_particles candidates that does not overlap (within two cells) a
+//      region reported within the last refractory_steps steps.
+//   4. An impact, not a kick: no energy from nowhere, the region no faster than speed_factor sqrt(2 g H),
+//      and a particle outside it that has kept a speed u over the whole quiet window closing on it at u
+//      from within a stencil's reach, with u max(u, c) / h at least the region's acceleration and the
+//      region no faster than its recent speed plus u. The event names the arriving particle.
+//      probes.kick.explain_impacts = false reports impacts as kicks.
+//      Why: a body arriving at u and stopped within a cell decelerates at about u^2 / h where the fluid
+//      gives way, and at about u c / h where its stiffness does not: the water-hammer pressure rho c u
+//      stops it in the time h / c a sound wave takes to cross the cell, c = sqrt(K_t / rho) the region's
+//      sound speed. Neither gives the hit region more speed than u.
+//
+// Sources: docs/probes.md, "The kick detector" and "The kick event" (every threshold with its default, and
+// the event's keys); reports/kinematic-anomaly.md, section 3 E (the impacts of the dam break: splash
+// falling back down the walls, the water hammer of stiff water); Joukowsky's water-hammer relation
+// dp = rho c u.
 #include <fmt/ranges.h>
 
 #include <algorithm>

@@ -1,13 +1,12 @@
 #pragma once
 // One pass over the particles per step, at end_of_step, shared by every probe and the kick detector (a
 // probe set costs about one streaming pass, not one per probe). It keeps what they remember of each
-// particle: its velocity (for the acceleration), a recent mean speed (is it quiet?), its cell, and, sampled
-// every `history_interval` steps, its peak |grad v| and cond(F) (was it highly deformed?).
-// "Quiet" uses a mean square speed (an exponential mean with the window as time constant): no square
-// root per particle. The arrays
-// are in the particles' array order (streamed, not gathered by id) and follow the engine's re-sorts
-// through the ids; velocities and speeds are kept in single precision (half the memory traffic, ample
-// for an acceleration). It gives this step's aggregates: the extremes with the particle that holds them,
+// particle: its velocity (for the acceleration), a recent mean square speed (is it quiet? an exponential
+// mean with the quiet window as time constant: no square root per particle), its cell, and, sampled every
+// `history_interval` steps, its peak |grad v| and cond(F) (was it highly deformed?). The arrays are in the
+// particles' array order (streamed, not gathered by id) and follow the engine's re-sorts through the ids;
+// the speeds, velocity changes and peaks are kept in single precision (half the memory traffic, ample for
+// an acceleration). It gives this step's aggregates: the extremes with the particle that holds them,
 // counts, the particles that changed cell, and the kick detector's candidates. Reduced over fixed chunks
 // combined in chunk order: the same values for any thread count.
 #include <omp.h>
@@ -21,10 +20,10 @@
 
 #include "engine/core/fast_floor.h"
 #include "engine/executor/gather.h"
-#include "probes/condition_number.h"
-#include "probes/probe.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "probes/condition_number.h"
+#include "probes/probe.h"
 
 namespace ks {
 
@@ -104,106 +103,24 @@ class ParticleScan {
   bool tracks_condition() const { return limits_.track_condition; }
   bool history_step(std::int64_t step) const { return step % history_interval == 0; }
 
+  // Scans the step just ended: updates every particle's history and gives this step's totals, candidates
+  // and moves.
   void update(const Simulation<Dim>& sim) {
-    constexpr int chunk = 256;  // 25 chunks for the reference case: an even split over two threads
-    const Particles<Dim>& particles = sim.particles();
-    if (sim.resorts() != resorts_) follow_resort(particles.id, sim.resorts());
-    const Grid<Dim>& grid = sim.grid();
+    if (sim.resorts() != resorts_) follow_resort(sim.particles().id, sim.resorts());
     const std::int64_t step = sim.clock().step;
-    const bool sample_history = history_step(step);
-    const double inv_dt = sim.step_dt() > 0.0 ? 1.0 / sim.step_dt() : 0.0, inv_h = 1.0 / grid.h;
-    inv_dt_ = inv_dt;
-    const float blend = 1.0f / limits_.quiet_window;
-    const int n = static_cast<int>(particles.size()), chunks = (n + chunk - 1) / chunk;
+    inv_dt_ = sim.step_dt() > 0.0 ? 1.0 / sim.step_dt() : 0.0;
+    const int n = static_cast<int>(sim.particles().size()), chunks = (n + kChunk - 1) / kChunk;
     partials_.assign(chunks, ScanTotals{});
     chunk_candidates_.resize(chunks);
     chunk_moves_.resize(chunks);
-    // Raw pointers in locals: through the member vectors, every store would make the compiler reload
-    // every array's address (they might alias).
-    const Vec<Dim>* const velocity = particles.velocity.data();
-    const Vec<Dim>* const position = particles.position.data();
-    const Mat<Dim>* const grad_v =
-        sample_history && !sim.velocity_gradient().empty() ? sim.velocity_gradient().data() : nullptr;
-    const Mat<Dim>* const deformation =
-        sample_history && limits_.track_condition ? sim.deformation_gradient().data() : nullptr;
-    Vec<Dim>* const last_velocity = previous_velocity.data();
-    float* const recent = recent_speed2.data();
-    float* const change2 = velocity_change2_.data();
-    float* const peak_rate = peak_grad_v.data();
-    float* const window_rate = window_peak_.data();
-    const float* const settled = settled_peak_grad_v.data();
-    std::int64_t* const peak_step = peak_grad_v_step.data();
-    float* const peak_cond = peak_condition.data();
-    float* const cond = condition.data();
-    int* const last_cell = previous_cell.data();
-    const IVec<Dim> cells = grid.cells;
-    const float quiet_speed2 = static_cast<float>(limits_.quiet_speed * limits_.quiet_speed);
-    const double kick_dv2 = std::pow(limits_.kick_acceleration * sim.step_dt(), 2);
-    const double strong_dv2 = std::pow(limits_.strong_acceleration * sim.step_dt(), 2);
-    const float deformed_rate = static_cast<float>(limits_.deformed_grad_v);
-    const double kick_speed2 = limits_.kick_speed * limits_.kick_speed;
+    const Pass pass = pass_over(sim, history_step(step));
 #pragma omp parallel for schedule(static)
-    for (int c = 0; c < chunks; ++c) {
-      std::vector<Candidate>& found = chunk_candidates_[c];
-      std::vector<Move>& moved = chunk_moves_[c];
-      found.clear();
-      moved.clear();
-      // Squares throughout (no square root per particle): the quiet test compares a mean square speed.
-      ScanExtreme hardest, stiffest;
-      for (int p = c * chunk; p < std::min(n, (c + 1) * chunk); ++p) {
-        const Vec<Dim> v = velocity[p];
-        const double dv2 = (v - last_velocity[p]).squaredNorm(), speed2 = v.squaredNorm();
-        last_velocity[p] = v;
-        change2[p] = static_cast<float>(dv2);
-        const float before = recent[p];
-        recent[p] = before + blend * (static_cast<float>(speed2) - before);
-        hardest.take(dv2, p);
-        const Vec<Dim> x = position[p];
-        int linear = 0, stride = 1;
-        for (int d = 0; d < Dim; ++d) {
-          // Kept in range (and NaN mapped into it): a blown-up particle must not overflow the floor.
-          double xc = x[d] * inv_h;
-          if (!(xc > 0.0)) xc = 0.0;
-          if (!(xc < cells[d] - 0.5)) xc = cells[d] - 0.5;
-          linear += static_cast<int>(xc) * stride, stride *= cells[d];  // xc >= 0: truncation is floor
-        }
-        if (last_cell[p] != linear) moved.push_back({static_cast<std::uint32_t>(p), linear});
-        last_cell[p] = linear;
-        if ((before < quiet_speed2 && dv2 > kick_dv2 && settled[p] > deformed_rate) || dv2 > strong_dv2 ||
-            speed2 > kick_speed2)
-          found.push_back(
-              {linear, static_cast<std::uint32_t>(p), std::sqrt(dv2) * inv_dt, std::sqrt(before)});
-        if (grad_v) {
-          const float rate = static_cast<float>(grad_v[p].norm());
-          if (rate > peak_rate[p]) peak_rate[p] = rate, peak_step[p] = step;
-          if (rate > window_rate[p]) window_rate[p] = rate;
-        }
-        if (deformation) {
-          const double k = condition_number(deformation[p]);
-          cond[p] = static_cast<float>(k);
-          if (k > peak_cond[p]) peak_cond[p] = static_cast<float>(k);
-          stiffest.take(k, p);
-        }
-      }
-      ScanTotals& t = partials_[c];
-      t.acceleration = hardest, t.condition = stiffest;
-      t.changed_cell = static_cast<int>(moved.size());
-    }
-    totals = ScanTotals{};
-    candidates.clear();
-    moves.clear();
-    for (int c = 0; c < chunks; ++c) {
-      const ScanTotals& t = partials_[c];
-      totals.acceleration.merge(t.acceleration);
-      totals.condition.merge(t.condition);
-      totals.changed_cell += t.changed_cell;
-      candidates.insert(candidates.end(), chunk_candidates_[c].begin(), chunk_candidates_[c].end());
-      moves.insert(moves.end(), chunk_moves_[c].begin(), chunk_moves_[c].end());
-    }
-    totals.acceleration.value = std::sqrt(std::max(totals.acceleration.value, 0.0)) * inv_dt;
-    totals.speed.value = sim.measures().max_speed;
-    // The engine's measures bound these: count only when some particle is out of line (rarely).
+    for (int c = 0; c < chunks; ++c)
+      scan_chunk(pass, c * kChunk, std::min(n, (c + 1) * kChunk), partials_[c], chunk_candidates_[c],
+                 chunk_moves_[c]);
+    combine_chunks(sim, chunks);
     if (step % limits_.quiet_window == 0) settle_window();
+    // The engine's measures bound these: count only when some particle is out of line (rarely).
     const StateMeasures& m = sim.measures();
     if (m.state_unusable || m.min_J <= limits_.J_min || m.max_J >= limits_.J_max) count_bad_particles(sim);
   }
@@ -316,6 +233,168 @@ class ParticleScan {
     f("peak_condition", self.peak_condition);
     f("condition", self.condition);
     f("previous_cell", self.previous_cell);
+  }
+
+  // Particles a chunk of the reduction: 25 chunks for the reference case, an even split over two threads.
+  static constexpr int kChunk = 256;
+
+  // What one step's pass reads and writes: raw pointers to the particles' fields and to the histories, and
+  // this step's thresholds, squared where the test compares squares (no square root per particle: the quiet
+  // test compares a mean square speed). Each chunk takes its own copy, a local: through the member vectors,
+  // every store would make the compiler reload every array's address (they might alias).
+  struct Pass {
+    const Vec<Dim>* velocity;
+    const Vec<Dim>* position;
+    const Mat<Dim>* grad_v;       // null but on history steps when the engine gives grad v
+    const Mat<Dim>* deformation;  // null but on history steps when cond(F) is tracked
+    Vec<Dim>* last_velocity;
+    float* recent;  // recent_speed2
+    float* change2;
+    float* peak_rate;    // peak_grad_v
+    float* window_rate;  // window_peak_
+    const float* settled;
+    std::int64_t* peak_step;
+    float* peak_cond;
+    float* cond;
+    int* last_cell;
+    IVec<Dim> cells;
+    std::int64_t step;
+    double inv_dt, inv_h;
+    float blend;                  // the weight of this step's speed in the recent mean square speed
+    float quiet_speed2;           // m^2/s^2
+    double kick_dv2, strong_dv2;  // (m/s)^2: the velocity changes of the two accelerations in one step
+    float deformed_rate;          // 1/s
+    double kick_speed2;           // m^2/s^2
+  };
+
+  // This step's pass over `sim`'s particles; grad v and F are read only when `sample_history`.
+  Pass pass_over(const Simulation<Dim>& sim, bool sample_history) {
+    const Particles<Dim>& particles = sim.particles();
+    Pass pass;
+    pass.velocity = particles.velocity.data();
+    pass.position = particles.position.data();
+    pass.grad_v =
+        sample_history && !sim.velocity_gradient().empty() ? sim.velocity_gradient().data() : nullptr;
+    pass.deformation =
+        sample_history && limits_.track_condition ? sim.deformation_gradient().data() : nullptr;
+    pass.last_velocity = previous_velocity.data();
+    pass.recent = recent_speed2.data();
+    pass.change2 = velocity_change2_.data();
+    pass.peak_rate = peak_grad_v.data();
+    pass.window_rate = window_peak_.data();
+    pass.settled = settled_peak_grad_v.data();
+    pass.peak_step = peak_grad_v_step.data();
+    pass.peak_cond = peak_condition.data();
+    pass.cond = condition.data();
+    pass.last_cell = previous_cell.data();
+    pass.cells = sim.grid().cells;
+    pass.step = sim.clock().step;
+    pass.inv_dt = inv_dt_;
+    pass.inv_h = 1.0 / sim.grid().h;
+    pass.blend = 1.0f / limits_.quiet_window;
+    pass.quiet_speed2 = static_cast<float>(limits_.quiet_speed * limits_.quiet_speed);
+    pass.kick_dv2 = std::pow(limits_.kick_acceleration * sim.step_dt(), 2);
+    pass.strong_dv2 = std::pow(limits_.strong_acceleration * sim.step_dt(), 2);
+    pass.deformed_rate = static_cast<float>(limits_.deformed_grad_v);
+    pass.kick_speed2 = limits_.kick_speed * limits_.kick_speed;
+    return pass;
+  }
+
+  // Particles [begin, end): their histories, and the chunk's largest velocity change and cond(F), its
+  // candidates and its moves, in array order.
+  static void scan_chunk(const Pass pass, int begin, int end, ScanTotals& partial,
+                         std::vector<Candidate>& found, std::vector<Move>& moved) {
+    found.clear();
+    moved.clear();
+    ScanExtreme hardest, stiffest;
+    for (int p = begin; p < end; ++p) {
+      const Motion motion = update_motion(pass, p);
+      hardest.take(motion.dv2, p);
+      const int linear = update_cell(pass, p, moved);
+      if (is_candidate(pass, motion, p))
+        found.push_back({linear, static_cast<std::uint32_t>(p), std::sqrt(motion.dv2) * pass.inv_dt,
+                         std::sqrt(motion.recent_before)});
+      update_deformation(pass, p, stiffest);
+    }
+    partial.acceleration = hardest, partial.condition = stiffest;
+    partial.changed_cell = static_cast<int>(moved.size());
+  }
+
+  // A particle's motion this step: |v^{n+1} - v^n|^2, |v^{n+1}|^2, and its recent mean square speed before
+  // this step's blend.
+  struct Motion {
+    double dv2, speed2;
+    float recent_before;
+  };
+
+  // Takes the particle's velocity for the next step's change, keeps this step's velocity change and blends
+  // its speed into the recent mean square speed.
+  static Motion update_motion(const Pass& pass, int p) {
+    const Vec<Dim> v = pass.velocity[p];
+    const double dv2 = (v - pass.last_velocity[p]).squaredNorm(), speed2 = v.squaredNorm();
+    pass.last_velocity[p] = v;
+    pass.change2[p] = static_cast<float>(dv2);
+    const float before = pass.recent[p];
+    pass.recent[p] = before + pass.blend * (static_cast<float>(speed2) - before);
+    return {dv2, speed2, before};
+  }
+
+  // The particle's linear cell, kept as its previous cell; a change of cell is listed in `moved`.
+  static int update_cell(const Pass& pass, int p, std::vector<Move>& moved) {
+    const Vec<Dim> x = pass.position[p];
+    int linear = 0, stride = 1;
+    for (int d = 0; d < Dim; ++d) {
+      // Kept in range (and NaN mapped into it): a blown-up particle must not overflow the floor.
+      double xc = x[d] * pass.inv_h;
+      if (!(xc > 0.0)) xc = 0.0;
+      if (!(xc < pass.cells[d] - 0.5)) xc = pass.cells[d] - 0.5;
+      linear += static_cast<int>(xc) * stride, stride *= pass.cells[d];  // xc >= 0: truncation is floor
+    }
+    if (pass.last_cell[p] != linear) moved.push_back({static_cast<std::uint32_t>(p), linear});
+    pass.last_cell[p] = linear;
+    return linear;
+  }
+
+  // A kick detector's candidate: quiet before, once deformed and now accelerated above kick_acceleration;
+  // or accelerated above strong_acceleration; or faster than kick_speed.
+  static bool is_candidate(const Pass& pass, const Motion& motion, int p) {
+    return (motion.recent_before < pass.quiet_speed2 && motion.dv2 > pass.kick_dv2 &&
+            pass.settled[p] > pass.deformed_rate) ||
+           motion.dv2 > pass.strong_dv2 || motion.speed2 > pass.kick_speed2;
+  }
+
+  // On history steps: the particle's peak |grad v| (and its step) and this window's peak, its cond(F) and
+  // the peak of cond(F), with the chunk's largest cond(F) in `stiffest`.
+  static void update_deformation(const Pass& pass, int p, ScanExtreme& stiffest) {
+    if (pass.grad_v) {
+      const float rate = static_cast<float>(pass.grad_v[p].norm());
+      if (rate > pass.peak_rate[p]) pass.peak_rate[p] = rate, pass.peak_step[p] = pass.step;
+      if (rate > pass.window_rate[p]) pass.window_rate[p] = rate;
+    }
+    if (pass.deformation) {
+      const double k = condition_number(pass.deformation[p]);
+      pass.cond[p] = static_cast<float>(k);
+      if (k > pass.peak_cond[p]) pass.peak_cond[p] = static_cast<float>(k);
+      stiffest.take(k, p);
+    }
+  }
+
+  // This step's totals, candidates and moves: the chunks' combined in chunk order (the same for any thread
+  // count); the largest acceleration from the largest velocity change, and the engine's largest speed.
+  void combine_chunks(const Simulation<Dim>& sim, int chunks) {
+    totals = ScanTotals{};
+    candidates.clear();
+    moves.clear();
+    for (int c = 0; c < chunks; ++c) {
+      const ScanTotals& t = partials_[c];
+      totals.acceleration.merge(t.acceleration);
+      totals.condition.merge(t.condition);
+      totals.changed_cell += t.changed_cell;
+      candidates.insert(candidates.end(), chunk_candidates_[c].begin(), chunk_candidates_[c].end());
+      moves.insert(moves.end(), chunk_moves_[c].begin(), chunk_moves_[c].end());
+    }
+    totals.acceleration.value = std::sqrt(std::max(totals.acceleration.value, 0.0)) * inv_dt_;
+    totals.speed.value = sim.measures().max_speed;
   }
 
   // Every quiet window: the peaks of the window before last become "earlier" (so a peak counts only

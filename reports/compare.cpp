@@ -210,117 +210,178 @@ std::string utc_timestamp() {
   return text;
 }
 
-}  // namespace
+// The run the others are measured against, and the rule that chose it (report.json's "baseline").
+struct Baseline {
+  std::size_t index;
+  std::string rule;
+};
 
-Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& options,
-                  const std::filesystem::path& out_dir) {
-  if (runs.empty()) throw ReportInputError("no runs to compare");
-  std::vector<Flat> scenes;
-  for (const RunFolder& run : runs) scenes.push_back(scene_fields(run));
-  std::size_t base = central_run(scenes);
-  std::string rule =
-      "default: the run whose resolved scene differs least from the others, first by name on a tie";
-  if (!options.baseline.empty()) {
-    const auto it = std::find_if(runs.begin(), runs.end(),
-                                 [&](const RunFolder& run) { return run.name == options.baseline; });
-    if (it == runs.end()) {
-      std::string names;
-      for (const RunFolder& run : runs) names += (names.empty() ? "" : ", ") + run.name;
-      throw ReportInputError(
-          fmt::format("--baseline {}: no such run (the runs: {})", options.baseline, names));
-    }
-    base = static_cast<std::size_t>(it - runs.begin());
-    rule = "given (--baseline)";
+// The run named `requested` (--baseline) or, when none is, the central run. Throws ReportInputError, naming
+// the runs, when no run has the requested name.
+Baseline choose_baseline(const std::vector<RunFolder>& runs, const std::vector<Flat>& scenes,
+                         const std::string& requested) {
+  Baseline chosen{
+      central_run(scenes),
+      "default: the run whose resolved scene differs least from the others, first by name on a tie"};
+  if (requested.empty()) return chosen;
+  const auto it =
+      std::find_if(runs.begin(), runs.end(), [&](const RunFolder& run) { return run.name == requested; });
+  if (it == runs.end()) {
+    std::string names;
+    for (const RunFolder& run : runs) names += (names.empty() ? "" : ", ") + run.name;
+    throw ReportInputError(fmt::format("--baseline {}: no such run (the runs: {})", requested, names));
   }
+  return {static_cast<std::size_t>(it - runs.begin()), "given (--baseline)"};
+}
+
+// A run's entry in report.json's "runs": where it is, how far it got (it survived when it completed the
+// scene's end_time), its first kick, its variant and metrics, and the metrics against the baseline's
+// (none for the baseline itself).
+Json run_entry(const RunFolder& run, const Flat& scene, const Flat& base_scene, bool is_baseline,
+               const Json& baseline_metrics, const std::filesystem::path& out_dir) {
+  const Json& s = run.summary;
+  const double end_time = s["scene"].value("end_time", 0.0), time = s.value("time", 0.0);
+  const std::string status = s.value("status", "unknown");
+  Json metrics = run_metrics(s);
+  Json entry = {
+      {"name", run.name},
+      {"dir", relative_to(run.dir, out_dir)},
+      {"case", s.value("case", "")},
+      {"status", status},
+      {"survived", status == "completed" && time >= end_time * (1.0 - 1e-9)},
+      {"end_time", end_time},
+      {"steps", s.value("steps", 0)},
+      {"cell_size", s["scene"]["domain"].value("cell_size", 0.0)},
+      {"first_kick", first_kick_brief(s.value("first_kick", Json(nullptr)))},
+      {"variant", variant_against(scene, base_scene)},
+      {"metrics", metrics},
+      {"against_baseline", is_baseline ? Json::object() : against_baseline(metrics, baseline_metrics)}};
+  if (s.contains("reason")) entry["reason"] = s["reason"];
+  return entry;
+}
+
+// Every run's entry, in the order of `runs`.
+Json run_entries(const std::vector<RunFolder>& runs, const std::vector<Flat>& scenes, std::size_t base,
+                 const std::filesystem::path& out_dir) {
   const Json baseline_metrics = run_metrics(runs[base].summary);
-
   Json entries = Json::array();
-  std::set<std::string> metric_names;
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const Json& s = runs[r].summary;
-    const double end_time = s["scene"].value("end_time", 0.0), time = s.value("time", 0.0);
-    const std::string status = s.value("status", "unknown");
-    Json metrics = run_metrics(s);
-    for (const auto& [name, value] : metrics.items()) metric_names.insert(name);
-    Json entry = {
-        {"name", runs[r].name},
-        {"dir", relative_to(runs[r].dir, out_dir)},
-        {"case", s.value("case", "")},
-        {"status", status},
-        {"survived", status == "completed" && time >= end_time * (1.0 - 1e-9)},
-        {"end_time", end_time},
-        {"steps", s.value("steps", 0)},
-        {"cell_size", s["scene"]["domain"].value("cell_size", 0.0)},
-        {"first_kick", first_kick_brief(s.value("first_kick", Json(nullptr)))},
-        {"variant", variant_against(scenes[r], scenes[base])},
-        {"metrics", metrics},
-        {"against_baseline", r == base ? Json::object() : against_baseline(metrics, baseline_metrics)}};
-    if (s.contains("reason")) entry["reason"] = s["reason"];
-    entries.push_back(std::move(entry));
-  }
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    entries.push_back(run_entry(runs[r], scenes[r], scenes[base], r == base, baseline_metrics, out_dir));
+  return entries;
+}
 
-  Json metric_table = Json::object(), errors = Json::array();
-  for (const std::string& name : metric_names) {
+// The metrics any run has, by name.
+std::set<std::string> metric_names(const Json& entries) {
+  std::set<std::string> names;
+  for (const Json& run : entries)
+    for (const auto& [name, value] : run["metrics"].items()) names.insert(name);
+  return names;
+}
+
+// report.json's "metrics": for each metric, which way is better, its unit, whether it is an error, and what
+// it means (reports/metric_table.h).
+Json metric_descriptions(const std::set<std::string>& names) {
+  Json table = Json::object();
+  for (const std::string& name : names) {
     const MetricInfo info = metric_info(name);
-    metric_table[name] = {{"better", to_string(info.better)},
-                          {"unit", info.unit},
-                          {"error", info.is_error},
-                          {"meaning", info.meaning}};
-    if (info.is_error) errors.push_back(name);
+    table[name] = {{"better", to_string(info.better)},
+                   {"unit", info.unit},
+                   {"error", info.is_error},
+                   {"meaning", info.meaning}};
   }
-  Json primary = nullptr;
-  // A case's own reference (experiment or analysis) first when every run has it: it is what the case is
-  // there to measure.
-  for (const char* reference : {"surge_front_error", "oscillation_period_error"})
-    if (primary.is_null() && std::all_of(entries.begin(), entries.end(), [&](const Json& run) {
-          return number(run["metrics"], reference).has_value();
-        }))
-      primary = reference;
-  for (const char* preferred : {"hydrostatic_error_late", "energy_budget_error", "checkerboard_index_late"})
-    if (primary.is_null() && std::any_of(entries.begin(), entries.end(), [&](const Json& run) {
-          return number(run["metrics"], preferred).has_value();
-        }))
-      primary = preferred;
-  if (primary.is_null())
-    for (const Json& name : errors)
-      if (primary.is_null() && std::any_of(entries.begin(), entries.end(), [&](const Json& run) {
-            return number(run["metrics"], name).has_value();
-          }))
-        primary = name;
+  return table;
+}
 
+// The names among `names` that measure an error, in order.
+Json error_metrics(const std::set<std::string>& names) {
+  Json errors = Json::array();
+  for (const std::string& name : names)
+    if (metric_info(name).is_error) errors.push_back(name);
+  return errors;
+}
+
+bool every_run_has(const Json& entries, const std::string& metric) {
+  return std::all_of(entries.begin(), entries.end(),
+                     [&](const Json& run) { return number(run["metrics"], metric).has_value(); });
+}
+
+bool some_run_has(const Json& entries, const std::string& metric) {
+  return std::any_of(entries.begin(), entries.end(),
+                     [&](const Json& run) { return number(run["metrics"], metric).has_value(); });
+}
+
+// The error that ranks the runs: a case's own reference (experiment or analysis) when every run has it, as
+// it is what the case is there to measure; else the first general error some run has; else the first
+// error metric some run has; null when there is none.
+Json primary_error(const Json& entries, const Json& errors) {
+  for (const char* reference : {"surge_front_error", "oscillation_period_error"})
+    if (every_run_has(entries, reference)) return reference;
+  for (const char* preferred : {"hydrostatic_error_late", "energy_budget_error", "checkerboard_index_late"})
+    if (some_run_has(entries, preferred)) return preferred;
+  for (const Json& name : errors)
+    if (some_run_has(entries, name)) return name;
+  return nullptr;
+}
+
+// report.json's "pareto": the Pareto set of wall time against each error.
+Json pareto_sets(const Json& entries, const Json& errors) {
   Json pareto = Json::object();
   for (const Json& name : errors) pareto[name.get<std::string>()] = pareto_set(entries, name);
+  return pareto;
+}
+
+// The names of the runs that survived the full duration, in order.
+Json survivor_names(const Json& entries) {
   Json survived = Json::array();
   for (const Json& run : entries)
     if (run["survived"].get<bool>()) survived.push_back(run["name"]);
+  return survived;
+}
 
-  // Runs that differ only in the cell size are one variant at several resolutions.
+// The runs (indices) grouped by their scene without the cell size: the runs of one variant at every
+// resolution it was run at.
+std::map<std::string, std::vector<std::size_t>> runs_by_variant_apart_from_resolution(
+    const std::vector<Flat>& scenes) {
   std::map<std::string, std::vector<std::size_t>> by_variant;
-  for (std::size_t r = 0; r < runs.size(); ++r) {
+  for (std::size_t r = 0; r < scenes.size(); ++r) {
     Flat without_resolution = scenes[r];
     without_resolution.erase("domain.cell_size");
     by_variant[Json(without_resolution).dump()].push_back(r);
   }
+  return by_variant;
+}
+
+// `members` from the coarsest cell to the finest, by name within one cell size.
+std::vector<std::size_t> coarsest_first(const Json& entries, std::vector<std::size_t> members) {
+  std::sort(members.begin(), members.end(), [&](std::size_t a, std::size_t b) {
+    return std::make_pair(-entries[a]["cell_size"].get<double>(), entries[a]["name"].get<std::string>()) <
+           std::make_pair(-entries[b]["cell_size"].get<double>(), entries[b]["name"].get<std::string>());
+  });
+  return members;
+}
+
+// A run as a point of its variant's resolution series: its cell size, survival, wall time and every error.
+Json resolution_point(const Json& run, const Json& errors) {
+  Json point = {{"run", run["name"]},
+                {"cell_size", run["cell_size"]},
+                {"survived", run["survived"]},
+                {"wall_seconds", run["metrics"].value("wall_seconds", Json(nullptr))}};
+  for (const Json& name : errors) point[name.get<std::string>()] = run["metrics"].value(name, Json(nullptr));
+  return point;
+}
+
+// report.json's "resolutions": each variant run at two cell sizes or more, as its fields against the
+// baseline (the cell size aside) and its runs coarsest first; the variants by the name of their first run.
+Json resolution_series(const std::vector<Flat>& scenes, const Json& entries, const Json& errors,
+                       std::size_t base) {
   Json resolutions = Json::array();
-  for (const auto& [key, members] : by_variant) {
+  for (const auto& [key, members] : runs_by_variant_apart_from_resolution(scenes)) {
     std::set<double> sizes;
     for (std::size_t r : members) sizes.insert(entries[r]["cell_size"].get<double>());
     if (sizes.size() < 2) continue;
-    std::vector<std::size_t> ordered = members;
-    std::sort(ordered.begin(), ordered.end(), [&](std::size_t a, std::size_t b) {
-      return std::make_pair(-entries[a]["cell_size"].get<double>(), entries[a]["name"].get<std::string>()) <
-             std::make_pair(-entries[b]["cell_size"].get<double>(), entries[b]["name"].get<std::string>());
-    });
+    const std::vector<std::size_t> ordered = coarsest_first(entries, members);
     Json points = Json::array();
-    for (std::size_t r : ordered) {
-      Json point = {{"run", entries[r]["name"]},
-                    {"cell_size", entries[r]["cell_size"]},
-                    {"survived", entries[r]["survived"]},
-                    {"wall_seconds", entries[r]["metrics"].value("wall_seconds", Json(nullptr))}};
-      for (const Json& name : errors)
-        point[name.get<std::string>()] = entries[r]["metrics"].value(name, Json(nullptr));
-      points.push_back(std::move(point));
-    }
+    for (std::size_t r : ordered) points.push_back(resolution_point(entries[r], errors));
     resolutions.push_back(
         {{"variant", variant_against(scenes[ordered.front()], scenes[base], {"domain.cell_size"})},
          {"points", points}});
@@ -328,76 +389,112 @@ Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& optio
   std::sort(resolutions.begin(), resolutions.end(), [](const Json& a, const Json& b) {
     return a["points"][0]["run"].get<std::string>() < b["points"][0]["run"].get<std::string>();
   });
-
-  return {{"format", "kickscope-report"},
-          {"version", kReportVersion},
-          {"kickscope_version", KICKSCOPE_VERSION},
-          {"baseline", {{"run", runs[base].name}, {"rule", rule}}},
-          {"metrics", metric_table},
-          {"error_metrics", errors},
-          {"primary_error", primary},
-          {"ranking", ranking(entries, primary)},
-          {"runs", entries},
-          {"survived", survived},
-          {"pareto", pareto},
-          {"resolutions", resolutions}};
+  return resolutions;
 }
 
-std::string report_markdown(const Json& report) {
-  std::map<std::string, const Json*> runs;
+// The parts of report.md, each a string of whole lines.
+
+// The report's runs by name.
+using RunsByName = std::map<std::string, const Json*>;
+
+RunsByName runs_by_name(const Json& report) {
+  RunsByName runs;
   for (const Json& run : report["runs"]) runs[run["name"]] = &run;
-  const Json& errors = report["error_metrics"];
-  auto unit = [&](const std::string& metric) {
-    const std::string u =
-        report["metrics"].contains(metric) ? report["metrics"][metric]["unit"].get<std::string>() : "";
-    return u.empty() || u == "1" ? std::string() : " (" + u + ")";
-  };
+  return runs;
+}
+
+// " (unit)" after a metric's name in a table's heading; nothing for a metric without one or of unit 1.
+std::string unit_suffix(const Json& report, const std::string& metric) {
+  const std::string u =
+      report["metrics"].contains(metric) ? report["metrics"][metric]["unit"].get<std::string>() : "";
+  return u.empty() || u == "1" ? std::string() : " (" + u + ")";
+}
+
+// The title, and what the report covers: how many runs, the baseline and its rule, when and by what.
+std::string markdown_heading(const Json& report) {
   std::string md = "# kickscope report\n\n";
   md += fmt::format("{} runs; baseline `{}` ({}). Generated {} by kickscope {}, report format {} v{}.\n\n",
                     report["runs"].size(), report["baseline"]["run"].get<std::string>(),
                     report["baseline"]["rule"].get<std::string>(), report.value("generated_at", "-"),
                     report["kickscope_version"].get<std::string>(), report["format"].get<std::string>(),
                     report["version"].get<int>());
-  md += fmt::format(
+  return md;
+}
+
+// "## Runs" up to its table's first row: the order of the rows, and the columns (each error with its unit).
+std::string runs_table_heading(const Json& report) {
+  const Json& errors = report["error_metrics"];
+  std::string md = fmt::format(
       "## Runs\n\nSurvivors of the full duration first, then {}by wall time. A variant is written "
       "as the `--set` fields that differ from the baseline.\n\n",
       report["primary_error"].is_null()
           ? std::string()
           : "by `" + report["primary_error"].get<std::string>() + "` (lower first), then ");
   md += "| run | variant | status | survived | time survived (s) | first kick |";
-  for (const Json& e : errors) md += fmt::format(" {}{} |", e.get<std::string>(), unit(e));
+  for (const Json& e : errors) md += fmt::format(" {}{} |", e.get<std::string>(), unit_suffix(report, e));
   md += " wall (s) | M particle-steps/s | pictures |\n|---|---|---|---|---|---|";
   for (std::size_t i = 0; i < errors.size(); ++i) md += "---|";
   md += "---|---|---|\n";
-  for (const Json& name : report["ranking"]) {
-    const Json& run = *runs.at(name);
-    const Json& m = run["metrics"];
-    const Json& kick = run["first_kick"];
-    std::string pictures;
-    const Json links = run.value("pictures", Json::object());  // named: items() would outlive a temporary
-    for (const auto& [label, link] : links.items())
-      pictures += fmt::format("{}[{}]({})", pictures.empty() ? "" : " ", label, link.get<std::string>());
-    md +=
-        fmt::format("| {} | {} | {} | {} | {} | {} |", name.get<std::string>(), variant_text(run["variant"]),
-                    run["status"].get<std::string>(), run["survived"].get<bool>() ? "yes" : "no",
-                    format_value(m.value("time_survived", Json(nullptr))),
-                    kick.is_null() ? "none"
-                                   : fmt::format("t = {:.4g} s (step {})", kick["time"].get<double>(),
-                                                 kick["step"].get<long long>()));
-    for (const Json& e : errors) md += fmt::format(" {} |", format_value(m.value(e, Json(nullptr))));
-    const auto rate = m.value("particle_steps_per_second", Json(nullptr));
-    md += fmt::format(" {} | {} | {} |\n", format_value(m.value("wall_seconds", Json(nullptr))),
-                      rate.is_number() ? fmt::format("{:.3g}", rate.get<double>() / 1e6) : "-",
-                      pictures.empty() ? "-" : pictures);
-  }
+  return md;
+}
 
-  Json compared = errors;
+// The links to a run's pictures, by label; empty when it has none.
+std::string picture_links(const Json& run) {
+  std::string pictures;
+  const Json links = run.value("pictures", Json::object());  // named: items() would outlive a temporary
+  for (const auto& [label, link] : links.items())
+    pictures += fmt::format("{}[{}]({})", pictures.empty() ? "" : " ", label, link.get<std::string>());
+  return pictures;
+}
+
+// A run's row of the runs table: its variant, status, survival and first kick, each error, its wall time and
+// throughput, and its pictures.
+std::string run_row(const std::string& name, const Json& run, const Json& errors) {
+  const Json& m = run["metrics"];
+  const Json& kick = run["first_kick"];
+  const std::string pictures = picture_links(run);
+  std::string md = fmt::format(
+      "| {} | {} | {} | {} | {} | {} |", name, variant_text(run["variant"]), run["status"].get<std::string>(),
+      run["survived"].get<bool>() ? "yes" : "no", format_value(m.value("time_survived", Json(nullptr))),
+      kick.is_null()
+          ? "none"
+          : fmt::format("t = {:.4g} s (step {})", kick["time"].get<double>(), kick["step"].get<long long>()));
+  for (const Json& e : errors) md += fmt::format(" {} |", format_value(m.value(e, Json(nullptr))));
+  const auto rate = m.value("particle_steps_per_second", Json(nullptr));
+  md += fmt::format(" {} | {} | {} |\n", format_value(m.value("wall_seconds", Json(nullptr))),
+                    rate.is_number() ? fmt::format("{:.3g}", rate.get<double>() / 1e6) : "-",
+                    pictures.empty() ? "-" : pictures);
+  return md;
+}
+
+// "## Runs": every run, in the ranking's order.
+std::string runs_table(const Json& report, const RunsByName& runs) {
+  std::string md = runs_table_heading(report);
+  for (const Json& name : report["ranking"])
+    md += run_row(name.get<std::string>(), *runs.at(name), report["error_metrics"]);
+  return md;
+}
+
+// One cell of the table against the baseline: the value, and its change relative to the baseline's with
+// the verdict; "-" when the run or the baseline lacks the metric.
+std::string baseline_cell(const Json& diff, const std::string& metric) {
+  if (!diff.contains(metric)) return " - |";
+  const Json& d = diff[metric];
+  if (d["verdict"] == "same") return fmt::format(" {} (same) |", format_value(d["value"]));
+  return fmt::format(
+      " {} ({}{}) |", format_value(d["value"]),
+      d["relative"].is_null() ? "" : fmt::format("{:+.1f} %", 100.0 * d["relative"].get<double>()),
+      d["verdict"].is_null() ? "" : ", " + d["verdict"].get<std::string>());
+}
+
+// "## Against the baseline": each error, the time survived and the wall time of every run but the baseline.
+std::string baseline_table(const Json& report, const RunsByName& runs) {
+  Json compared = report["error_metrics"];
   compared.push_back("time_survived");
   compared.push_back("wall_seconds");
-  md +=
-      "\n## Against the baseline\n\nEach error, the time survived and the wall time as value (change "
-      "relative to "
-      "the baseline).\n\n";
+  std::string md =
+      "\n## Against the baseline\n\n"
+      "Each error, the time survived and the wall time as value (change relative to the baseline).\n\n";
   md += "| run |";
   for (const Json& metric : compared) md += fmt::format(" {} |", metric.get<std::string>());
   md += "\n|---|";
@@ -407,32 +504,23 @@ std::string report_markdown(const Json& report) {
     const Json& diff = (*runs.at(name))["against_baseline"];
     if (diff.empty()) continue;
     md += "| " + name.get<std::string>() + " |";
-    for (const Json& metric : compared) {
-      const std::string key = metric;
-      if (!diff.contains(key)) {
-        md += " - |";
-        continue;
-      }
-      const Json& d = diff[key];
-      if (d["verdict"] == "same") {
-        md += fmt::format(" {} (same) |", format_value(d["value"]));
-        continue;
-      }
-      md += fmt::format(
-          " {} ({}{}) |", format_value(d["value"]),
-          d["relative"].is_null() ? "" : fmt::format("{:+.1f} %", 100.0 * d["relative"].get<double>()),
-          d["verdict"].is_null() ? "" : ", " + d["verdict"].get<std::string>());
-    }
+    for (const Json& metric : compared) md += baseline_cell(diff, metric);
     md += "\n";
   }
+  return md;
+}
 
-  md += "\n## Survived the full duration\n\n";
+// "## Survived the full duration": the survivors' names, or none.
+std::string survivors_section(const Json& report) {
   std::string survivors;
   for (const Json& name : report["survived"])
     survivors += (survivors.empty() ? "" : ", ") + name.get<std::string>();
-  md += (survivors.empty() ? std::string("none") : survivors) + "\n";
+  return "\n## Survived the full duration\n\n" + (survivors.empty() ? std::string("none") : survivors) + "\n";
+}
 
-  md +=
+// "## Pareto sets": for each error, the runs of its Pareto set with their wall time and error.
+std::string pareto_section(const Json& report) {
+  std::string md =
       "\n## Pareto sets: wall time against each error\n\nAmong the survivors, the runs no other run beats in "
       "both wall time and the error, fastest first.\n\n";
   if (report["pareto"].empty()) md += "No error metric in these runs' summaries.\n";
@@ -443,25 +531,65 @@ std::string report_markdown(const Json& report) {
                              format_value(p["wall_seconds"]), format_value(p[metric]));
     md += fmt::format("- **{}**: {}\n", metric, members.empty() ? "no survivor has it" : members);
   }
+  return md;
+}
 
-  md += "\n## Speed against error across resolutions\n\n";
-  if (report["resolutions"].empty()) md += "No variant was run at more than one `domain.cell_size`.\n";
-  for (const Json& group : report["resolutions"]) {
-    md += fmt::format("Variant {}:\n\n| cell size (m) | run | survived | wall (s) |",
-                      variant_text(group["variant"]));
-    for (const Json& e : errors) md += fmt::format(" {} |", e.get<std::string>());
-    md += "\n|---|---|---|---|";
-    for (std::size_t i = 0; i < errors.size(); ++i) md += "---|";
-    md += "\n";
-    for (const Json& p : group["points"]) {
-      md += fmt::format("| {} | {} | {} | {} |", format_value(p["cell_size"]), p["run"].get<std::string>(),
-                        p["survived"].get<bool>() ? "yes" : "no", format_value(p["wall_seconds"]));
-      for (const Json& e : errors)
-        md += fmt::format(" {} |", format_value(p.value(e.get<std::string>(), Json(nullptr))));
-      md += "\n";
-    }
+// A variant's resolution series as a table: a row per cell size, coarsest first.
+std::string resolution_table(const Json& group, const Json& errors) {
+  std::string md = fmt::format("Variant {}:\n\n| cell size (m) | run | survived | wall (s) |",
+                               variant_text(group["variant"]));
+  for (const Json& e : errors) md += fmt::format(" {} |", e.get<std::string>());
+  md += "\n|---|---|---|---|";
+  for (std::size_t i = 0; i < errors.size(); ++i) md += "---|";
+  md += "\n";
+  for (const Json& p : group["points"]) {
+    md += fmt::format("| {} | {} | {} | {} |", format_value(p["cell_size"]), p["run"].get<std::string>(),
+                      p["survived"].get<bool>() ? "yes" : "no", format_value(p["wall_seconds"]));
+    for (const Json& e : errors)
+      md += fmt::format(" {} |", format_value(p.value(e.get<std::string>(), Json(nullptr))));
     md += "\n";
   }
+  return md + "\n";
+}
+
+// "## Speed against error across resolutions": a table per variant run at several cell sizes.
+std::string resolutions_section(const Json& report) {
+  std::string md = "\n## Speed against error across resolutions\n\n";
+  if (report["resolutions"].empty()) md += "No variant was run at more than one `domain.cell_size`.\n";
+  for (const Json& group : report["resolutions"]) md += resolution_table(group, report["error_metrics"]);
+  return md;
+}
+
+}  // namespace
+
+Json build_report(const std::vector<RunFolder>& runs, const ReportOptions& options,
+                  const std::filesystem::path& out_dir) {
+  if (runs.empty()) throw ReportInputError("no runs to compare");
+  std::vector<Flat> scenes;
+  for (const RunFolder& run : runs) scenes.push_back(scene_fields(run));
+  const Baseline baseline = choose_baseline(runs, scenes, options.baseline);
+  const Json entries = run_entries(runs, scenes, baseline.index, out_dir);
+  const std::set<std::string> metrics = metric_names(entries);
+  const Json errors = error_metrics(metrics);
+  const Json primary = primary_error(entries, errors);
+  return {{"format", "kickscope-report"},
+          {"version", kReportVersion},
+          {"kickscope_version", KICKSCOPE_VERSION},
+          {"baseline", {{"run", runs[baseline.index].name}, {"rule", baseline.rule}}},
+          {"metrics", metric_descriptions(metrics)},
+          {"error_metrics", errors},
+          {"primary_error", primary},
+          {"ranking", ranking(entries, primary)},
+          {"runs", entries},
+          {"survived", survivor_names(entries)},
+          {"pareto", pareto_sets(entries, errors)},
+          {"resolutions", resolution_series(scenes, entries, errors, baseline.index)}};
+}
+
+std::string report_markdown(const Json& report) {
+  const RunsByName runs = runs_by_name(report);
+  std::string md = markdown_heading(report) + runs_table(report, runs) + baseline_table(report, runs) +
+                   survivors_section(report) + pareto_section(report) + resolutions_section(report);
   if (report.contains("plots") && report["plots"].contains("speed_error"))
     md += fmt::format("\n![speed against error]({})\n", report["plots"]["speed_error"].get<std::string>());
   return md;
