@@ -1,5 +1,5 @@
-// Probe cost benchmark (not a test). The target: the default probe set adds at most 10 % to the
-// wall time of the reference case.
+// Probe cost benchmark (not a test): what the default probe set and each probe add to the wall time of the
+// reference case (the target is at most 10 %, bench/README.md).
 //   build/bin/kickscope_probe_bench [--steps N] [--repeats R] [--set a.b=v ...]
 //     wall time per step over N steps, with no probes, the default set, and each probe alone, on 1 and 2
 //     threads (median of R repeats);
@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "bench_options.h"
-#include "probes/probe_set.h"
-#include "run/run_case.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "probes/probe_set.h"
+#include "run/run_case.h"
 
 namespace {
 
@@ -41,9 +41,10 @@ double step_microseconds(const ks::Scene& scene, int threads, int warmup, int st
 int full_runs(const ks_bench::Options& options) {
   const std::string case_file = std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json";
   const std::filesystem::path out = std::filesystem::temp_directory_path() / "kickscope-probe-bench";
-  fmt::print("kickscope probe cost, the whole reference case (cases/dam_break.json) as kickscope run does it, "
-             "median of {}\n{:<10} {:>16} {:>18} {:>8}\n",
-             options.repeats, "threads", "no probes, s", "default probes, s", "cost");
+  fmt::print(
+      "kickscope probe cost, the whole reference case (cases/dam_break.json) as kickscope run does it, "
+      "median of {}\n{:<10} {:>16} {:>18} {:>8}\n",
+      options.repeats, "threads", "no probes, s", "default probes, s", "cost");
   for (const int threads : {1, 2}) {
     std::vector<double> bare, probed;
     for (int r = 0; r < options.repeats; ++r)

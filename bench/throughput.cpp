@@ -17,9 +17,9 @@
 
 #include "bench_options.h"
 #include "engine/executor/cross_core.h"
-#include "plain_loop.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "plain_loop.h"
 
 namespace {
 
@@ -134,7 +134,8 @@ int main(int argc, char** argv) {
   if (!round_trips.empty()) {
     const auto [low, high] = std::minmax_element(round_trips.begin(), round_trips.end());
     fmt::print(
-        "cross-core round trip between the two threads (engine/executor/cross_core.h), after each window pair: "
+        "cross-core round trip between the two threads (engine/executor/cross_core.h), after each window "
+        "pair: "
         "median {:.0f} ns ({:.0f}..{:.0f})\n",
         ks_bench::median(round_trips), *low, *high);
   }

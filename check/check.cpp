@@ -8,10 +8,10 @@
 #include <optional>
 
 #include "engine/core/errors.h"
+#include "engine/scene/scene.h"
 #include "io/summary.h"
 #include "sweep/run_process.h"
 #include "sweep/sweep_matrix.h"
-#include "engine/scene/scene.h"
 
 namespace ks {
 namespace {
@@ -21,7 +21,8 @@ using nlohmann::json;
 // A [min, max] window of numbers (either may be null: unbounded).
 void require_window(const json& window, const std::string& at) {
   require(window.is_array() && window.size() == 2 &&
-              std::all_of(window.begin(), window.end(), [](const json& v) { return v.is_number() || v.is_null(); }),
+              std::all_of(window.begin(), window.end(),
+                          [](const json& v) { return v.is_number() || v.is_null(); }),
           at, "[min, max] (numbers, or null for no bound)", window);
 }
 
@@ -30,9 +31,9 @@ void validate_expect(const json& expect) {
   require_known_keys(expect, "expect", {"status", "kick", "metrics"});
   if (expect.contains("status")) {
     const json& status = expect["status"];
-    const bool strings = status.is_string() ||
-                         (status.is_array() && !status.empty() &&
-                          std::all_of(status.begin(), status.end(), [](const json& s) { return s.is_string(); }));
+    const bool strings = status.is_string() || (status.is_array() && !status.empty() &&
+                                                std::all_of(status.begin(), status.end(),
+                                                            [](const json& s) { return s.is_string(); }));
     require(strings, "expect.status", "a status or a list of them (completed, kicked, blew-up)", status);
   }
   if (expect.contains("kick")) {
@@ -48,8 +49,10 @@ void validate_expect(const json& expect) {
     }
   }
   if (expect.contains("metrics")) {
-    require(expect["metrics"].is_object(), "expect.metrics", "an object {metric: [min, max]}", expect["metrics"]);
-    for (const auto& [name, window] : expect["metrics"].items()) require_window(window, "expect.metrics." + name);
+    require(expect["metrics"].is_object(), "expect.metrics", "an object {metric: [min, max]}",
+            expect["metrics"]);
+    for (const auto& [name, window] : expect["metrics"].items())
+      require_window(window, "expect.metrics." + name);
   }
 }
 
@@ -67,7 +70,8 @@ json window_text(const json& window) {
 bool inside(const json& value, const json& window) {
   if (!value.is_number()) return false;
   const double v = value.get<double>();
-  return (window[0].is_null() || v >= window[0].get<double>()) && (window[1].is_null() || v <= window[1].get<double>());
+  return (window[0].is_null() || v >= window[0].get<double>()) &&
+         (window[1].is_null() || v <= window[1].get<double>());
 }
 
 json verdict(const std::string& what, const json& expected, const json& found, bool pass) {
@@ -190,12 +194,12 @@ int run_check(const std::vector<Expectation>& all, const CheckOptions& options) 
     std::ifstream in(summary_file);
     const json summary = in ? json::parse(in, nullptr, false) : json(nullptr);
     if (!summary.is_object())
-      verdicts = json::array({verdict("summary.json", "written", fmt::format("none (run exit code {})",
-                                                                              outcomes[k]->exit_code),
-                                      false)});
+      verdicts = json::array({verdict(
+          "summary.json", "written", fmt::format("none (run exit code {})", outcomes[k]->exit_code), false)});
     else
       verdicts = judge(e, summary);
-    const bool pass = std::all_of(verdicts.begin(), verdicts.end(), [](const json& v) { return v["pass"] == true; });
+    const bool pass =
+        std::all_of(verdicts.begin(), verdicts.end(), [](const json& v) { return v["pass"] == true; });
     failures += pass ? 0 : 1;
     std::printf("  %-4s %-40s %6.1f s", pass ? "ok" : "FAIL", e.name.c_str(), outcomes[k]->wall_seconds);
     for (const json& v : verdicts)

@@ -1,6 +1,6 @@
 #pragma once
-// A probe observes a run at the stage boundaries it watches (engine/simulation/stage_observer.h), through the const
-// simulation only, and gives per-step values (series columns) and events (events.jsonl). Probes keep
+// A probe observes a run at the stage boundaries it watches (engine/simulation/stage_observer.h), through the
+// const simulation only, and gives per-step values (series columns) and events (events.jsonl). Probes keep
 // whatever history they need themselves, indexed by particle id (stable through the engine's re-sorts).
 #include <fmt/format.h>
 

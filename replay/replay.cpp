@@ -6,14 +6,14 @@
 #include <map>
 #include <sstream>
 
-#include "io/io_error.h"
+#include "engine/scene/scene.h"
 #include "io/checkpoint_hdf5.h"
+#include "io/io_error.h"
 #include "io/summary.h"
 #include "probes/probe.h"
 #include "replay/stage_hashes.h"
 #include "replay/trace.h"
 #include "run/run_case.h"
-#include "engine/scene/scene.h"
 
 namespace ks {
 namespace {
@@ -71,7 +71,8 @@ TraceRegion event_region(const nlohmann::json& where, double h) {
       }
     }
   }
-  if (where.contains("particle_ids")) region.particle_ids = where["particle_ids"].get<std::vector<std::uint32_t>>();
+  if (where.contains("particle_ids"))
+    region.particle_ids = where["particle_ids"].get<std::vector<std::uint32_t>>();
   if (where.contains("particle")) region.particle_ids.push_back(where["particle"].get<std::uint32_t>());
   return region;
 }
@@ -100,11 +101,14 @@ nlohmann::json series_differences(const Series& run, const Series& replayed, std
       const auto match = run.rows.find(step);
       if (match == run.rows.end()) continue;
       const double original = std::stod(match->second[rc]);
-      if (std::isfinite(original)) run_min = std::min(run_min, original), run_max = std::max(run_max, original);
+      if (std::isfinite(original))
+        run_min = std::min(run_min, original), run_max = std::max(run_max, original);
     }
     if (run_min > run_max && new_min > new_max) continue;  // nothing finite on either side
     if (run_min == new_min && run_max == new_max) continue;
-    auto range = [](double lo, double hi) { return lo > hi ? nlohmann::json(nullptr) : nlohmann::json{lo, hi}; };
+    auto range = [](double lo, double hi) {
+      return lo > hi ? nlohmann::json(nullptr) : nlohmann::json{lo, hi};
+    };
     differences[name] = {{"run", range(run_min, run_max)}, {"replay", range(new_min, new_max)}};
   }
   return differences;
@@ -168,7 +172,8 @@ void explain_mismatch(const ReplayRequest& request, const Plan& plan, const RunO
   std::ifstream in(request.run_dir / "summary.json");
   if (in) {
     const nlohmann::json run = nlohmann::json::parse(in, nullptr, false);
-    if (run.is_object()) made_by = {{"version", run.value("version", "")}, {"threads", run.value("threads", 0)}};
+    if (run.is_object())
+      made_by = {{"version", run.value("version", "")}, {"threads", run.value("threads", 0)}};
   }
   first_mismatch["run_made_by"] = made_by;
   first_mismatch["finding"] = fmt::format(
@@ -183,20 +188,22 @@ void add_what_if(const ReplayRequest& request, const Plan& plan, const nlohmann:
                  const Series& original, const Series& replayed, std::int64_t start, nlohmann::json& report) {
   const nlohmann::json& kick = summary["first_kick"];
   report["conformed_arrays"] = summary["resumed_from"]["conformed_arrays"];
-  report["verdict"] = kick.is_object()
-                          ? fmt::format("still kicks, at step {} ({} particles)", kick["step"].get<long long>(),
-                                        kick["region"]["particle_count"].get<long long>())
-                          : fmt::format("no kick through step {} (status {})", summary["steps"].get<long long>(),
-                                        summary["status"].get<std::string>());
+  report["verdict"] =
+      kick.is_object() ? fmt::format("still kicks, at step {} ({} particles)", kick["step"].get<long long>(),
+                                     kick["region"]["particle_count"].get<long long>())
+                       : fmt::format("no kick through step {} (status {})", summary["steps"].get<long long>(),
+                                     summary["status"].get<std::string>());
   report["probe_differences"] = series_differences(original, replayed, start);
-  report["event_counts"] = {{"run", event_counts(read_events(request.run_dir / "events.jsonl"), start, plan.to)},
-                            {"replay", event_counts(read_events(plan.out / "events.jsonl"), start, plan.to)}};
+  report["event_counts"] = {
+      {"run", event_counts(read_events(request.run_dir / "events.jsonl"), start, plan.to)},
+      {"replay", event_counts(read_events(plan.out / "events.jsonl"), start, plan.to)}};
 }
 
 // trace.h5 and what it found: the first step and stage a region quantity left its bounds, the first of
 // each kind, the peaks.
 template <int Dim>
-nlohmann::json trace_report(const ReplayRequest& request, const Plan& plan, const TraceRecorder<Dim>& tracer) {
+nlohmann::json trace_report(const ReplayRequest& request, const Plan& plan,
+                            const TraceRecorder<Dim>& tracer) {
   write_trace(plan.out / "trace.h5", tracer.trace(),
               {{"run", request.run_dir.string()},
                {"checkpoint", plan.checkpoint.filename().string()},
@@ -237,13 +244,15 @@ template <int Dim>
 nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
   const bool what_if = !request.overrides.empty();
   const std::int64_t start = checkpoint_step(plan.checkpoint);
-  RunOptions options{plan.out, plan.checkpoint.string(), request.threads, false, plan.checkpoint, false, plan.to};
+  RunOptions options{plan.out, plan.checkpoint.string(), request.threads, false, plan.checkpoint, false,
+                     plan.to};
   options.conform_arrays = what_if;
 
   const TraceRegion region = trace_region<Dim>(request, plan);
   const std::int64_t anchor = plan.event.is_object() ? plan.event["step"].get<std::int64_t>() : plan.to;
   const bool tracing = request.trace_steps > 0 && static_cast<int>(region.min.size()) == Dim;
-  TraceRecorder<Dim> tracer(region, request.margin_cells, std::max(start + 1, anchor - request.trace_steps), plan.to);
+  TraceRecorder<Dim> tracer(region, request.margin_cells, std::max(start + 1, anchor - request.trace_steps),
+                            plan.to);
   StageHashRecorder<Dim> stage_hashes;
   ObserverChain<Dim> observers;
   observers.add(&stage_hashes);
@@ -279,8 +288,8 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
     report["trace"] = trace_report<Dim>(request, plan, tracer);
     report["outputs"]["trace"] = "trace.h5";
   } else {
-    report["trace"] = {
-        {"skipped", request.trace_steps <= 0 ? "--trace-steps 0" : "the event names no region: give --region"}};
+    report["trace"] = {{"skipped", request.trace_steps <= 0 ? "--trace-steps 0"
+                                                            : "the event names no region: give --region"}};
   }
   write_json_file(plan.out / "replay.json", report);
   return report;
@@ -294,8 +303,9 @@ nlohmann::json replay(const ReplayRequest& request) {
   if (request.event) {
     const std::vector<nlohmann::json> events = read_events(request.run_dir / "events.jsonl");
     if (*request.event < 0 || *request.event >= static_cast<int>(events.size()))
-      throw ReplayError(fmt::format("{}: no event {} (it has {})", (request.run_dir / "events.jsonl").string(),
-                                *request.event, events.size()));
+      throw ReplayError(fmt::format("{}: no event {} (it has {})",
+                                    (request.run_dir / "events.jsonl").string(), *request.event,
+                                    events.size()));
     plan.event = events[*request.event];
     const std::int64_t onset = plan.event["step"];
     plan.from = std::max<std::int64_t>(0, onset - request.lead_steps);

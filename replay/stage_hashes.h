@@ -7,9 +7,9 @@
 #include <map>
 #include <optional>
 
-#include "engine/state/state_hash.h"
 #include "engine/simulation/simulation.h"
 #include "engine/simulation/stage_observer.h"
+#include "engine/state/state_hash.h"
 
 namespace ks {
 

@@ -130,8 +130,8 @@ class TraceRecorder final : public StageObserver<Dim> {
   bool selected_ = false;
   Trace trace_;
   IVec<Dim> node_lo_, node_hi_;
-  std::vector<int> node_linear_;        // grid index of each traced node
-  std::vector<std::size_t> index_;      // array index of each traced particle, refreshed on re-sorts
+  std::vector<int> node_linear_;    // grid index of each traced node
+  std::vector<std::size_t> index_;  // array index of each traced particle, refreshed on re-sorts
   std::uint64_t lookup_resorts_ = ~0ull;
   std::vector<Vec<Dim>> velocity_before_;  // after_p2g velocities, for the G2P acceleration
   std::vector<double> pressure_;
@@ -164,8 +164,7 @@ inline std::size_t records(const TraceStage& stage, std::size_t items) {
 
 inline std::string format_index(const std::vector<int>& index, std::size_t item, int dimension) {
   std::string text = "(";
-  for (int d = 0; d < dimension; ++d)
-    text += fmt::format("{}{}", d ? ", " : "", index[item * dimension + d]);
+  for (int d = 0; d < dimension; ++d) text += fmt::format("{}{}", d ? ", " : "", index[item * dimension + d]);
   return text + ")";
 }
 
@@ -217,7 +216,8 @@ void TraceRecorder<Dim>::select(const Simulation<Dim>& sim) {
                        {"margin_cells", margin_}};
   using trace_detail::field;
   const int weights = static_cast<int>(std::pow(kernel_support(sim.kernel()), Dim));
-  for (StepPoint stage : {StepPoint::after_p2g, StepPoint::after_grid_update, StepPoint::after_g2p, StepPoint::end_of_step}) {
+  for (StepPoint stage :
+       {StepPoint::after_p2g, StepPoint::after_grid_update, StepPoint::after_g2p, StepPoint::end_of_step}) {
     TraceStage s{to_string(stage), {}};
     s.fields = {field("position", "m", "x_p", Dim),
                 field("velocity", "m/s", "v_p", Dim),
@@ -336,18 +336,20 @@ void TraceRecorder<Dim>::record_nodes_after_p2g(const Simulation<Dim>& sim) {
             near = near && x[d] >= (node_lo_[d] - reach) * grid.h && x[d] <= (node_hi_[d] + reach) * grid.h;
           if (!near) continue;
           Mat<Dim> viscous_part = Mat<Dim>::Zero();
-          if (mu > 0.0) viscous_part = (particles.J[p] * particles.reference_volume[p]) * viscous_stress(L[p], mu);
+          if (mu > 0.0)
+            viscous_part = (particles.J[p] * particles.reference_volume[p]) * viscous_stress(L[p], mu);
           const Mat<Dim> pressure_part = volume_stress[p] - viscous_part;
           const Stencil<Dim, std::decay_t<decltype(kernel)>> stencil(kernel, x, grid.h, grid.cells);
           const int base = grid.index(stencil.base);
-          stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>& grad_w, const Vec<Dim>&) {
-            const int i = base + offset;
-            if (i < first || i > last || slot[i - first] < 0) return;
-            const int k = slot[i - first];
-            pressure[k] -= pressure_part * grad_w;
-            viscous[k] -= viscous_part * grad_w;
-            gravity[k] += w * particles.mass[p] * sim.gravity();
-          });
+          stencil.for_each_node(grid.stride,
+                                [&](int offset, double w, const Vec<Dim>& grad_w, const Vec<Dim>&) {
+                                  const int i = base + offset;
+                                  if (i < first || i > last || slot[i - first] < 0) return;
+                                  const int k = slot[i - first];
+                                  pressure[k] -= pressure_part * grad_w;
+                                  viscous[k] -= viscous_part * grad_w;
+                                  gravity[k] += w * particles.mass[p] * sim.gravity();
+                                });
         }
       },
       sim.kernel());
@@ -361,7 +363,8 @@ void TraceRecorder<Dim>::record_nodes_after_p2g(const Simulation<Dim>& sim) {
     trace_detail::append<Dim>(s.fields[4].values, pressure[k]);
     trace_detail::append<Dim>(s.fields[5].values, viscous[k]);
     trace_detail::append<Dim>(s.fields[6].values, gravity[k]);
-    trace_detail::append<Dim>(s.fields[7].values, Vec<Dim>(grid.force[i] - pressure[k] - viscous[k] - gravity[k]));
+    trace_detail::append<Dim>(s.fields[7].values,
+                              Vec<Dim>(grid.force[i] - pressure[k] - viscous[k] - gravity[k]));
   }
 }
 
@@ -403,9 +406,10 @@ nlohmann::json TraceRecorder<Dim>::findings(const TraceBounds& bounds) const {
   const std::size_t P = trace_.particle_ids.size(), Nn = node_linear_.size();
   // The extremes over the whole trace, wherever they are.
   nlohmann::json peaks = nlohmann::json::object();
-  auto peak = [&](const std::string& kind, double value, bool larger, std::size_t record, nlohmann::json what) {
-    if (peaks.contains(kind) && (larger ? value <= peaks[kind]["value"].get<double>()
-                                        : value >= peaks[kind]["value"].get<double>()))
+  auto peak = [&](const std::string& kind, double value, bool larger, std::size_t record,
+                  nlohmann::json what) {
+    if (peaks.contains(kind) &&
+        (larger ? value <= peaks[kind]["value"].get<double>() : value >= peaks[kind]["value"].get<double>()))
       return;
     what["value"] = value;
     what["step"] = trace_.steps[record];
@@ -414,8 +418,7 @@ nlohmann::json TraceRecorder<Dim>::findings(const TraceBounds& bounds) const {
   for (std::size_t r = 0; r < trace_.steps.size(); ++r) {
     if (trace_.effective_cfl[r] > bounds.cfl)
       note("cfl", r, "step", {{"value", trace_.effective_cfl[r]}, {"bound", bounds.cfl}},
-           fmt::format("effective CFL {:.3g} > {:.3g}", trace_.effective_cfl[r],
-                       bounds.cfl));
+           fmt::format("effective CFL {:.3g} > {:.3g}", trace_.effective_cfl[r], bounds.cfl));
     // Grid update: node accelerations (and how light the node was).
     if (r < trace_detail::records(trace_.nodes[1], Nn)) {
       const TraceStage& update = trace_.nodes[1];
@@ -469,9 +472,9 @@ nlohmann::json TraceRecorder<Dim>::findings(const TraceBounds& bounds) const {
     }
     auto where = [&](std::size_t k) {
       const std::vector<double>& x = g2p.field("position").values;
-      return nlohmann::json{{"particle", trace_.particle_ids[k]},
-                            {"x", std::vector<double>(x.begin() + (r * P + k) * Dim,
-                                                      x.begin() + (r * P + k + 1) * Dim)}};
+      return nlohmann::json{
+          {"particle", trace_.particle_ids[k]},
+          {"x", std::vector<double>(x.begin() + (r * P + k) * Dim, x.begin() + (r * P + k + 1) * Dim)}};
     };
     if (fast < P) {
       nlohmann::json what = where(fast);

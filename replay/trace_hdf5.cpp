@@ -3,8 +3,8 @@
 #include <H5Cpp.h>
 #include <fmt/format.h>
 
-#include "io/io_error.h"
 #include "io/hdf5_attributes.h"
+#include "io/io_error.h"
 #include "replay/trace.h"
 
 namespace ks {
@@ -15,11 +15,13 @@ constexpr const char* kFormat = "kickscope-trace-1";
 // A JSON value as an attribute: strings, numbers, and arrays of numbers.
 void write_json_attribute(H5::H5Object& object, const std::string& name, const nlohmann::json& value) {
   if (value.is_string()) return write_string(object, name, value.get<std::string>());
-  if (value.is_number_integer()) return write_scalar(object, name, H5::PredType::NATIVE_INT64, value.get<std::int64_t>());
+  if (value.is_number_integer())
+    return write_scalar(object, name, H5::PredType::NATIVE_INT64, value.get<std::int64_t>());
   if (value.is_number()) return write_scalar(object, name, H5::PredType::NATIVE_DOUBLE, value.get<double>());
   if (value.is_array() && !value.empty()) {
     const hsize_t count = value.size();
-    const bool integers = std::all_of(value.begin(), value.end(), [](const auto& v) { return v.is_number_integer(); });
+    const bool integers =
+        std::all_of(value.begin(), value.end(), [](const auto& v) { return v.is_number_integer(); });
     if (integers) {
       const std::vector<std::int64_t> numbers = value.get<std::vector<std::int64_t>>();
       object.createAttribute(name, H5::PredType::NATIVE_INT64, H5::DataSpace(1, &count))
@@ -48,11 +50,13 @@ H5::DSetCreatPropList chunked(int rank, const hsize_t* dims) {
 }
 
 template <class T>
-void write_dataset(H5::Group& group, const std::string& name, const H5::PredType& type, std::vector<hsize_t> dims,
-                   const std::vector<T>& data, const std::string& unit, const std::string& description) {
+void write_dataset(H5::Group& group, const std::string& name, const H5::PredType& type,
+                   std::vector<hsize_t> dims, const std::vector<T>& data, const std::string& unit,
+                   const std::string& description) {
   if (dims.back() == 1 && dims.size() > 1) dims.pop_back();  // a scalar per item stays [step][item]
   const H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
-  H5::DataSet dataset = group.createDataSet(name, type, space, chunked(static_cast<int>(dims.size()), dims.data()));
+  H5::DataSet dataset =
+      group.createDataSet(name, type, space, chunked(static_cast<int>(dims.size()), dims.data()));
   if (!data.empty()) dataset.write(data.data(), type);
   if (!unit.empty()) write_string(dataset, "unit", unit);
   if (!description.empty()) write_string(dataset, "description", description);
@@ -69,7 +73,8 @@ H5::Group create_group(H5::Group& parent, const std::string& name) {
   return wrapped;
 }
 
-void write_stages(H5::Group& kind, const std::vector<TraceStage>& stages, std::size_t steps, std::size_t items) {
+void write_stages(H5::Group& kind, const std::vector<TraceStage>& stages, std::size_t steps,
+                  std::size_t items) {
   for (const TraceStage& stage : stages) {
     H5::Group group = create_group(kind, stage.stage);
     for (const TraceField& field : stage.fields) {
@@ -79,7 +84,8 @@ void write_stages(H5::Group& kind, const std::vector<TraceStage>& stages, std::s
                                   field.values.size(), steps * items * field.components));
       if (field.integer) {
         const std::vector<std::int32_t> values(field.values.begin(), field.values.end());
-        write_dataset(group, field.name, H5::PredType::NATIVE_INT32, dims, values, field.unit, field.description);
+        write_dataset(group, field.name, H5::PredType::NATIVE_INT32, dims, values, field.unit,
+                      field.description);
       } else {
         write_dataset(group, field.name, H5::PredType::NATIVE_DOUBLE, dims, field.values, field.unit,
                       field.description);
@@ -99,10 +105,11 @@ void write_trace(const std::filesystem::path& file, const Trace& trace, const nl
     H5::H5File h5(file.string(), H5F_ACC_TRUNC, create, access);
     H5::Group root = h5.openGroup("/");
     write_string(root, "format", kFormat);
-    write_string(root, "what",
-                 "kickscope replay trace: the particles and nodes of an event's region at every stage of "
-                 "every traced step; /particles/STAGE/FIELD and /nodes/STAGE/FIELD are [step][item][component], "
-                 "the steps are /steps/step, the items /particles/id and /nodes/index");
+    write_string(
+        root, "what",
+        "kickscope replay trace: the particles and nodes of an event's region at every stage of "
+        "every traced step; /particles/STAGE/FIELD and /nodes/STAGE/FIELD are [step][item][component], "
+        "the steps are /steps/step, the items /particles/id and /nodes/index");
     for (const auto& [name, value] : trace.attributes.items()) write_json_attribute(root, name, value);
     for (const auto& [name, value] : context.items()) write_json_attribute(root, name, value);
     const std::size_t steps = trace.steps.size(), P = trace.particle_ids.size();
@@ -112,7 +119,8 @@ void write_trace(const std::filesystem::path& file, const Trace& trace, const nl
     H5::Group step_group = create_group(root, "steps");
     write_dataset(step_group, "step", H5::PredType::NATIVE_INT64, {steps}, trace.steps, "1",
                   "the step number (the clock's step once the step is done)");
-    write_dataset(step_group, "time", H5::PredType::NATIVE_DOUBLE, {steps}, trace.time, "s", "time at the step's start");
+    write_dataset(step_group, "time", H5::PredType::NATIVE_DOUBLE, {steps}, trace.time, "s",
+                  "time at the step's start");
     write_dataset(step_group, "dt", H5::PredType::NATIVE_DOUBLE, {steps}, trace.dt, "s", "the step's size");
     write_dataset(step_group, "effective_cfl", H5::PredType::NATIVE_DOUBLE, {steps}, trace.effective_cfl, "1",
                   "dt c_tangent / h");

@@ -9,14 +9,14 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/analysis/hydrostatic.h"
-#include "io/io_error.h"
+#include "engine/scene/scene_description.h"
 #include "io/frames_hdf5.h"
+#include "io/io_error.h"
 #include "reports/frame_picture.h"
 #include "reports/gif_writer.h"
 #include "reports/python_plots.h"
 #include "reports/report_error.h"
 #include "reports/run_folders.h"
-#include "engine/scene/scene_description.h"
 
 namespace ks {
 

@@ -7,12 +7,13 @@
 #include <fstream>
 
 #include "engine/core/errors.h"
-#include "engine/state/state_hash.h"
 #include "engine/scene/scene.h"
+#include "engine/state/state_hash.h"
 
 namespace ks {
 
-void require_known_keys(const nlohmann::json& object, const std::string& at, const std::vector<std::string>& keys) {
+void require_known_keys(const nlohmann::json& object, const std::string& at,
+                        const std::vector<std::string>& keys) {
   for (const auto& entry : object.items())
     require(std::find(keys.begin(), keys.end(), entry.key()) != keys.end(),
             at.empty() ? entry.key() : at + "." + entry.key(),

@@ -30,7 +30,8 @@ struct SweepMatrix {
 SweepMatrix load_sweep_matrix(const std::filesystem::path& file);
 
 // SceneError at AT.KEY for a key of `object` that is not one of `keys`.
-void require_known_keys(const nlohmann::json& object, const std::string& at, const std::vector<std::string>& keys);
+void require_known_keys(const nlohmann::json& object, const std::string& at,
+                        const std::vector<std::string>& keys);
 // A JSON file, or SceneError naming the file.
 nlohmann::json read_document(const std::filesystem::path& file);
 // A `set` object {"scene field path": value} as `kickscope run --set` assignments (SceneError at `at`

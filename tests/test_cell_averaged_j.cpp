@@ -1,6 +1,6 @@
-// Cell-averaged J (engine/stages/cell_averaged_j.h): each particle takes its cell's volume-weighted mean J; the
-// optional cell-to-cell diffusion damps a checkerboard of cell values at the rate of its face fluxes, keeps
-// the volume sum V0 J, makes no new extremes, and leaves a column at rest untouched.
+// Cell-averaged J (engine/stages/cell_averaged_j.h): each particle takes its cell's volume-weighted mean J;
+// the optional cell-to-cell diffusion damps a checkerboard of cell values at the rate of its face fluxes,
+// keeps the volume sum V0 J, makes no new extremes, and leaves a column at rest untouched.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>

@@ -8,25 +8,26 @@
 #include <filesystem>
 #include <fstream>
 
-#include "engine/core/errors.h"
 #include "check/check.h"
+#include "engine/core/errors.h"
 #include "support.h"
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 using ks_test::TemporaryFolder;
+using nlohmann::json;
 
 namespace {
 
 fs::path write_expectation(const fs::path& folder, const std::string& name, const json& expect,
-                           const json& set = {{"end_time", 0.02}, {"output.frame_interval", 0},
+                           const json& set = {{"end_time", 0.02},
+                                              {"output.frame_interval", 0},
                                               {"output.checkpoint_interval", 0}}) {
   const fs::path file = folder / (name + ".json");
-  std::ofstream(file) << json{{"name", name},
-                              {"case", ks_test::case_path("dam_break")},
-                              {"set", set},
-                              {"expect", expect}}
-                             .dump(2);
+  std::ofstream(file) << json{
+      {"name", name},
+      {"case", ks_test::case_path("dam_break")},
+      {"set", set},
+      {"expect", expect}}.dump(2);
   return file;
 }
 
@@ -52,7 +53,7 @@ TEST_CASE("an expectation is judged field by field against a run's summary", "[c
   CHECK(verdicts.size() == 6);  // status, a kick, its step, its hallmark, two metrics
   CHECK(all_pass(verdicts));
 
-  summary["first_kick"]["step"] = 250;                  // too late
+  summary["first_kick"]["step"] = 250;                     // too late
   summary["metrics"]["hydrostatic_error_late"] = nullptr;  // not measured: not within bounds
   verdicts = ks::judge(e, summary);
   CHECK(verdicts[2]["what"] == "first_kick.step");
@@ -67,10 +68,12 @@ TEST_CASE("an expectation is judged field by field against a run's summary", "[c
   CHECK(verdicts[1]["pass"] == false);
   CHECK(verdicts.size() == 4);
 
-  const ks::Expectation clean =
-      ks::load_expectation(write_expectation(folder.path, "clean", {{"status", "completed"}, {"kick", false}}));
-  CHECK(all_pass(ks::judge(clean, {{"status", "completed"}, {"first_kick", nullptr}, {"metrics", json::object()}})));
-  CHECK_FALSE(all_pass(ks::judge(clean, {{"status", "completed"}, {"first_kick", {{"step", 3}}}, {"metrics", json::object()}})));
+  const ks::Expectation clean = ks::load_expectation(
+      write_expectation(folder.path, "clean", {{"status", "completed"}, {"kick", false}}));
+  CHECK(all_pass(
+      ks::judge(clean, {{"status", "completed"}, {"first_kick", nullptr}, {"metrics", json::object()}})));
+  CHECK_FALSE(all_pass(ks::judge(
+      clean, {{"status", "completed"}, {"first_kick", {{"step", 3}}}, {"metrics", json::object()}})));
 }
 
 TEST_CASE("a bad expectation is refused with the JSON path of the bad field", "[check]") {
@@ -97,13 +100,14 @@ TEST_CASE("kickscope check runs the expectations and exits 1 naming the case and
   TemporaryFolder folder("kickscope-check-cli");
   const fs::path cases = folder.path / "cases";
   fs::create_directories(cases);
-  write_expectation(cases, "holds", {{"status", "completed"}, {"kick", false}, {"metrics", {{"min_J", {0.9, 1.1}}}}});
+  write_expectation(cases, "holds",
+                    {{"status", "completed"}, {"kick", false}, {"metrics", {{"min_J", {0.9, 1.1}}}}});
   write_expectation(cases, "regressed", {{"status", "completed"}, {"metrics", {{"min_J", {1.5, nullptr}}}}});
   auto check = [&](const std::string& paths, const std::string& name) {
     const fs::path log = folder.path / (name + ".log");
-    const std::string command = ks_test::shell_quoted(KICKSCOPE_BINARY) + " check " + paths + " --jobs 2 --out " +
-                                ks_test::shell_quoted((folder.path / name).string()) + " > " +
-                                ks_test::shell_quoted(log.string()) + " 2>&1";
+    const std::string command = ks_test::shell_quoted(KICKSCOPE_BINARY) + " check " + paths +
+                                " --jobs 2 --out " + ks_test::shell_quoted((folder.path / name).string()) +
+                                " > " + ks_test::shell_quoted(log.string()) + " 2>&1";
     const int status = std::system(command.c_str());
     REQUIRE(WIFEXITED(status));
     return std::pair{WEXITSTATUS(status), ks_test::read_text(log)};
@@ -139,6 +143,7 @@ TEST_CASE("kickscope check runs the expectations and exits 1 naming the case and
   CHECK(named_output.find("1 case(s)") != std::string::npos);
   CHECK(named_output.find("full_only") != std::string::npos);
 
-  const auto [refused, refused_output] = check(ks_test::shell_quoted((folder.path / "missing").string()), "none");
+  const auto [refused, refused_output] =
+      check(ks_test::shell_quoted((folder.path / "missing").string()), "none");
   CHECK(refused == 2);
 }

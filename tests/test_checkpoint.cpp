@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "io/io_error.h"
-#include "engine/state/state_hash.h"
-#include "io/checkpoint_hdf5.h"
-#include "run/run_case.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "engine/state/state_hash.h"
+#include "io/checkpoint_hdf5.h"
+#include "io/io_error.h"
+#include "run/run_case.h"
 #include "support.h"
 
 namespace {

@@ -1,5 +1,5 @@
-// The `kickscope run` contract of docs/cli.md and docs/files.md, checked on the real binary: exit codes, the keys of
-// summary.json, no output at all on bad input, and --end-time.
+// The `kickscope run` contract of docs/cli.md and docs/files.md, checked on the real binary: exit codes, the
+// keys of summary.json, no output at all on bad input, and --end-time.
 #include <stdlib.h>
 #include <sys/wait.h>
 
@@ -210,8 +210,8 @@ TEST_CASE("a replay the run cannot serve as asked is bad input: exit 2, the requ
               .exit_code == 0);
   const fs::path log = temporary.path() / "replay.log";
   auto replay = [&](const std::string& args) {
-    const std::string command = shell_quoted(KICKSCOPE_BINARY) + " replay " + shell_quoted(run.string()) + " " +
-                                args + " > " + shell_quoted(log.string()) + " 2>&1";
+    const std::string command = shell_quoted(KICKSCOPE_BINARY) + " replay " + shell_quoted(run.string()) +
+                                " " + args + " > " + shell_quoted(log.string()) + " 2>&1";
     const int status = std::system(command.c_str());
     REQUIRE(WIFEXITED(status));
     return WEXITSTATUS(status);

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "engine/state/state_hash.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "engine/state/state_hash.h"
 #include "support.h"
 
 namespace {

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "io/io_error.h"
 #include "io/frames_hdf5.h"
+#include "io/io_error.h"
 #include "io/series_csv.h"
 
 namespace {

@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "engine/scene/scene.h"
 #include "probes/probe_set.h"
 #include "replay/replay.h"
 #include "run/run_case.h"
-#include "engine/scene/scene.h"
 #include "support.h"
 
 namespace {
@@ -49,9 +49,9 @@ std::vector<std::vector<double>> read_series(const std::filesystem::path& file,
 }
 
 // Runs a labelled case; `inspect` sees its output folder before it is removed.
-LabelledRun run_labelled(const std::string& case_name, const std::vector<std::string>& overrides,
-                         const std::string& label,
-                         const std::function<void(const std::filesystem::path&, const LabelledRun&)>& inspect = {}) {
+LabelledRun run_labelled(
+    const std::string& case_name, const std::vector<std::string>& overrides, const std::string& label,
+    const std::function<void(const std::filesystem::path&, const LabelledRun&)>& inspect = {}) {
   const std::filesystem::path out =
       std::filesystem::temp_directory_path() / ks_test::unique_name("kickscope-labelled-" + label);
   std::filesystem::remove_all(out);
@@ -119,18 +119,19 @@ TEST_CASE("flagged: observation 1, the old wave speed sqrt(K / rho) kicks a quie
   // The replay of the kick finds the step's CFL number on the true wave speed above 1 before the kick,
   // and the tangent wave speed switched on from the same checkpoint removes it.
   json traced, remedied;
-  const LabelledRun run = run_labelled(
-      "dam_break", {"solver.wave_speed=initial_K", "solver.cfl=0.3", "end_time=3"}, "initial-K",
-      [&](const std::filesystem::path& out, const LabelledRun& labelled) {
-        ks::ReplayRequest request;
-        request.run_dir = out;
-        for (std::size_t k = 0; k < labelled.events.size(); ++k)
-          if (labelled.events[k]["level"] == "kick" && !request.event) request.event = static_cast<int>(k);
-        REQUIRE(request.event);
-        traced = ks::replay(request);
-        request.overrides = {"solver.wave_speed=tangent"};
-        remedied = ks::replay(request);
-      });
+  const LabelledRun run =
+      run_labelled("dam_break", {"solver.wave_speed=initial_K", "solver.cfl=0.3", "end_time=3"}, "initial-K",
+                   [&](const std::filesystem::path& out, const LabelledRun& labelled) {
+                     ks::ReplayRequest request;
+                     request.run_dir = out;
+                     for (std::size_t k = 0; k < labelled.events.size(); ++k)
+                       if (labelled.events[k]["level"] == "kick" && !request.event)
+                         request.event = static_cast<int>(k);
+                     REQUIRE(request.event);
+                     traced = ks::replay(request);
+                     request.overrides = {"solver.wave_speed=tangent"};
+                     remedied = ks::replay(request);
+                   });
   CHECK(run.summary["status"] == "blew-up");
   require_flagged_in_time(run);
   const json& kick = run.kicks.front();

@@ -11,10 +11,10 @@
 
 #include "engine/analysis/pressure_noise.h"
 #include "engine/core/errors.h"
-#include "run/run_case.h"
-#include "run/run_metrics.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "run/run_case.h"
+#include "run/run_metrics.h"
 #include "support.h"
 
 namespace {

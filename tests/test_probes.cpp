@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "engine/core/errors.h"
-#include "probes/condition_number.h"
-#include "probes/probe_set.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "probes/condition_number.h"
+#include "probes/probe_set.h"
 #include "support.h"
 
 namespace {
@@ -268,7 +268,8 @@ TEST_CASE("the energy probe splits the budget residual: the transfers' loss, PIC
         return k;
       }
       void at_point(ks::StepPoint stage, const ks::Simulation<2>& sim) override {
-        if (stage == ks::StepPoint::after_grid_update) {  // v^n and v^{n+1} on the grid, the particles as P2G found them
+        if (stage == ks::StepPoint::after_grid_update) {  // v^n and v^{n+1} on the grid, the particles as P2G
+                                                          // found them
           particle_kinetic = sim.measures().kinetic_energy;
           grid_kinetic = kinetic(sim.grid(), sim.grid().velocity);
           updated_grid_kinetic = kinetic(sim.grid(), sim.grid().velocity_new);

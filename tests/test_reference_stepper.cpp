@@ -55,7 +55,8 @@ TEST_CASE("the engine's default variant follows the reference stepper to round-o
   const Differences d = differences(engine, reference);
   INFO("threads " << threads << ": after " << steps << " steps (t = " << engine.clock().time
                   << " s, fastest particle " << fastest << " m/s): position " << d.position << " m, velocity "
-                  << d.velocity << " m/s, affine " << d.affine << " 1/s, J " << d.J << ", time " << d.time << " s");
+                  << d.velocity << " m/s, affine " << d.affine << " 1/s, J " << d.J << ", time " << d.time
+                  << " s");
   CHECK(engine.clock().step == reference.clock().step);
   CHECK(fastest > 0.1);  // the column is slumping: the comparison is of a moving flow
   CHECK(d.position < 1e-12);
@@ -67,8 +68,8 @@ TEST_CASE("the engine's default variant follows the reference stepper to round-o
 }
 
 TEST_CASE("the reference stepper refuses every variant but the default", "[reference]") {
-  for (const char* set : {"solver.transfer=flip", "solver.kernel=gimp", "solver.scheme=musl", "solver.dt=1e-4",
-                          "solver.stabilization=cell_J", "solver.packing_correction=0.5"}) {
+  for (const char* set : {"solver.transfer=flip", "solver.kernel=gimp", "solver.scheme=musl",
+                          "solver.dt=1e-4", "solver.stabilization=cell_J", "solver.packing_correction=0.5"}) {
     INFO(set);
     CHECK_THROWS_AS(ks::ReferenceStepper(ks::load_scene(ks_test::case_path("dam_break"), {set})),
                     std::invalid_argument);

@@ -10,12 +10,12 @@
 #include <iterator>
 #include <string>
 
+#include "engine/scene/scene.h"
 #include "image_files.h"
 #include "io/frames_hdf5.h"
 #include "reports/render.h"
 #include "reports/report_error.h"
 #include "run/run_case.h"
-#include "engine/scene/scene.h"
 #include "support.h"
 
 namespace fs = std::filesystem;

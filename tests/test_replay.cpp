@@ -7,10 +7,10 @@
 #include <iterator>
 #include <string>
 
+#include "engine/scene/scene.h"
 #include "io/io_error.h"
 #include "replay/replay.h"
 #include "run/run_case.h"
-#include "engine/scene/scene.h"
 #include "support.h"
 
 namespace fs = std::filesystem;

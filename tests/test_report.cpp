@@ -9,12 +9,12 @@
 #include <iterator>
 #include <string>
 
+#include "engine/scene/scene.h"
 #include "image_files.h"
 #include "reports/compare.h"
 #include "reports/render.h"
 #include "reports/report_error.h"
 #include "run/run_case.h"
-#include "engine/scene/scene.h"
 #include "support.h"
 
 namespace fs = std::filesystem;

@@ -18,10 +18,10 @@
 
 #include "engine/boundary/symmetry_planes.h"
 #include "engine/executor/cross_core.h"
+#include "engine/executor/particle_bins.h"
 #include "engine/executor/share_pace.h"
 #include "engine/executor/shares.h"
 #include "engine/executor/team_barrier.h"
-#include "engine/executor/particle_bins.h"
 
 namespace {
 

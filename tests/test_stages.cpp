@@ -44,7 +44,8 @@ struct Watching final : ks::StageObserver<2> {
 TEST_CASE("each scheme's stage list reads as the algorithm, with the observers' points in their places",
           "[stages]") {
   const std::vector<std::string> start = {"time_step", "bin_and_sort"};
-  const std::vector<std::string> end = {"[after_g2p]", "advance_clock", "clear_grid", "measures", "[end_of_step]"};
+  const std::vector<std::string> end = {"[after_g2p]", "advance_clock", "clear_grid", "measures",
+                                        "[end_of_step]"};
   auto with = [&](std::vector<std::string> middle) {
     std::vector<std::string> all = start;
     all.insert(all.end(), middle.begin(), middle.end());
@@ -59,18 +60,22 @@ TEST_CASE("each scheme's stage list reads as the algorithm, with the observers' 
               "p2g (force)", "[after_p2g]", "grid_update", "boundary_conditions", "[after_grid_update]",
               "g2p (velocity, position)"}));
   CHECK(stage_names({"solver.scheme=musl"}) ==
-        with({"volume_stress", "p2g (mass, momentum, force)", "[after_p2g]", "grid_update", "boundary_conditions",
-              "[after_grid_update]", "g2p (velocity)", "clear_nodal_momentum", "p2g (momentum)",
-              "grid_velocity (remapped)", "g2p (position) and deformation update with the remapped v"}));
+        with({"volume_stress", "p2g (mass, momentum, force)", "[after_p2g]", "grid_update",
+              "boundary_conditions", "[after_grid_update]", "g2p (velocity)", "clear_nodal_momentum",
+              "p2g (momentum)", "grid_velocity (remapped)",
+              "g2p (position) and deformation update with the remapped v"}));
 }
 
 TEST_CASE("a remedy's stage is in the list only when the solver asks for it, in its place", "[stages]") {
   const std::vector<std::string> plain = stage_names({});
-  for (const char* stage :
-       {"packing_overfill", "particle_shifting", "cell_averaged_J", "flip_blend", "xpic", "nodal_pressure_smoothing"})
+  for (const char* stage : {"packing_overfill", "particle_shifting", "cell_averaged_J", "flip_blend", "xpic",
+                            "nodal_pressure_smoothing"})
     CHECK_FALSE(lists(plain, stage));
-  const std::vector<std::string> fix = stage_names({"solver.stabilization=cell_J", "solver.packing_correction=0.5"});
-  const auto at = [&](const std::string& name) { return std::find(fix.begin(), fix.end(), name) - fix.begin(); };
+  const std::vector<std::string> fix =
+      stage_names({"solver.stabilization=cell_J", "solver.packing_correction=0.5"});
+  const auto at = [&](const std::string& name) {
+    return std::find(fix.begin(), fix.end(), name) - fix.begin();
+  };
   CHECK(at("packing_overfill") == at("bin_and_sort") + 1);
   CHECK(at("particle_shifting") > at("g2p (velocity, position) and deformation update with v^{n+1}"));
   CHECK(at("cell_averaged_J") == at("particle_shifting") + 1);
@@ -79,13 +84,15 @@ TEST_CASE("a remedy's stage is in the list only when the solver asks for it, in 
   CHECK(lists(stage_names({"solver.transfer=xpic"}), "xpic"));
   const std::vector<std::string> smoothing = stage_names({"solver.stabilization=pressure_smoothing"});
   CHECK(std::vector<std::string>(smoothing.begin() + 2, smoothing.begin() + 6) ==
-        std::vector<std::string>{"p2g (mass, momentum)", "nodal_pressure_smoothing", "volume_stress", "p2g (force)"});
+        std::vector<std::string>{"p2g (mass, momentum)", "nodal_pressure_smoothing", "volume_stress",
+                                 "p2g (force)"});
 }
 
 TEST_CASE("the executor shares a region among consecutive team stages and ends it at a watched point",
           "[stages]") {
   ks::Simulation<2> sim(ks::load_scene(case_path("dam_break"), {}));
-  const std::string scatter = "region: volume_stress, p2g (mass, momentum, force), grid_update, boundary_conditions";
+  const std::string scatter =
+      "region: volume_stress, p2g (mass, momentum, force), grid_update, boundary_conditions";
   CHECK(sim.execution_plan() ==
         std::vector<std::string>{"serial: time_step", "serial: bin_and_sort", scatter,
                                  "serial: g2p (velocity, position) and deformation update with v^{n+1}",
@@ -94,8 +101,8 @@ TEST_CASE("the executor shares a region among consecutive team stages and ends i
   sim.set_observer(&after_p2g, {});
   const std::vector<std::string> split = sim.execution_plan();
   CHECK(std::vector<std::string>(split.begin() + 2, split.begin() + 5) ==
-        std::vector<std::string>{"region: volume_stress, p2g (mass, momentum, force)", "observers: [after_p2g]",
-                                 "region: grid_update, boundary_conditions"});
+        std::vector<std::string>{"region: volume_stress, p2g (mass, momentum, force)",
+                                 "observers: [after_p2g]", "region: grid_update, boundary_conditions"});
 }
 
 TEST_CASE("the observers see the grid between the stages around their point: after_p2g before its velocities",
@@ -149,7 +156,8 @@ TEST_CASE("team stages that share a region meet at a barrier where what they tou
   omp_set_num_threads(1);
 }
 
-TEST_CASE("the grid update forms v = p / m and v + dt f / m, and holds a node below the small mass", "[stages]") {
+TEST_CASE("the grid update forms v = p / m and v + dt f / m, and holds a node below the small mass",
+          "[stages]") {
   ks_test::SingleThread one;
   ks::Model<2> model(ks::load_scene(case_path("still_water"), {"solver.small_mass_fraction=0.1"}));
   ks::bin_and_sort(model);
@@ -165,8 +173,10 @@ TEST_CASE("the grid update forms v = p / m and v + dt f / m, and holds a node be
   ks::grid_update(model, barrier);
   const ks::Vec<2> v_heavy = grid.momentum[heavy] / grid.mass[heavy];
   CHECK(grid.velocity[heavy] == v_heavy);
-  CHECK((grid.velocity_new[heavy] - (v_heavy + model.dt / grid.mass[heavy] * grid.force[heavy])).norm() == 0.0);
-  CHECK(grid.velocity_new[light] == grid.velocity[light]);  // held: a = f / m would be ten times the heavy one's
+  CHECK((grid.velocity_new[heavy] - (v_heavy + model.dt / grid.mass[heavy] * grid.force[heavy])).norm() ==
+        0.0);
+  CHECK(grid.velocity_new[light] ==
+        grid.velocity[light]);  // held: a = f / m would be ten times the heavy one's
   CHECK(grid.velocity[empty] == ks::Vec<2>::Zero());
   CHECK(grid.velocity_new[empty] == ks::Vec<2>::Zero());
 }
@@ -189,11 +199,13 @@ TEST_CASE("the stress stage forms J V0 sigma unless the measures have formed it 
   const double J = 0.99, V0 = model.particles.reference_volume[p], mu = model.material.viscosity;
   const double P = std::get<ks::PowerLawEos>(model.eos).pressure(J);
   const ks::Mat<2> L = model.particles.velocity_gradient[p], D = 0.5 * (L + L.transpose());
-  const ks::Mat<2> sigma = -P * ks::Mat<2>::Identity() + 2.0 * mu * (D - D.trace() / 3.0 * ks::Mat<2>::Identity());
+  const ks::Mat<2> sigma =
+      -P * ks::Mat<2>::Identity() + 2.0 * mu * (D - D.trace() / 3.0 * ks::Mat<2>::Identity());
   CHECK((model.volume_stress[p] - J * V0 * sigma).norm() <= 1e-12 * (J * V0 * sigma).norm());
 }
 
-TEST_CASE("bin and sort re-sorts the particle arrays by tile every sort_interval steps, no more", "[stages]") {
+TEST_CASE("bin and sort re-sorts the particle arrays by tile every sort_interval steps, no more",
+          "[stages]") {
   ks_test::SingleThread one;
   ks::Model<2> model(ks::load_scene(case_path("dam_break"), {"solver.sort_interval=3"}));
   std::reverse(model.particles.id.begin(), model.particles.id.end());  // an order the sort must undo
@@ -214,5 +226,6 @@ TEST_CASE("bin and sort re-sorts the particle arrays by tile every sort_interval
   std::size_t first_tile_end = 0;
   while (first_tile_end < tile.size() && tile[first_tile_end] == tile.front()) ++first_tile_end;
   REQUIRE(first_tile_end > 1);
-  CHECK(std::is_sorted(model.particles.id.begin(), model.particles.id.begin() + first_tile_end, std::greater<>()));
+  CHECK(std::is_sorted(model.particles.id.begin(), model.particles.id.begin() + first_tile_end,
+                       std::greater<>()));
 }

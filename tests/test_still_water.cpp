@@ -1,5 +1,6 @@
 // Still water: a layer started in hydrostatic equilibrium must stay at rest, with particle pressures on the
-// column-weight line of docs/physics.md (P_hyd, free of the EOS). 2D: cases/still_water.json; 3D: a small box.
+// column-weight line of docs/physics.md (P_hyd, free of the EOS). 2D: cases/still_water.json; 3D: a small
+// box.
 #include <omp.h>
 
 #include <algorithm>
@@ -51,8 +52,8 @@ struct PressureMismatch {
   double depth = 0.0, pressure = 0.0, column_weight = 0.0;  // of the worst particle: m, Pa, Pa
 };
 
-// Each particle's column-weight pressure P_hyd: columns a cell wide as docs/physics.md defines them; particles
-// of one layer count half of each other.
+// Each particle's column-weight pressure P_hyd: columns a cell wide as docs/physics.md defines them;
+// particles of one layer count half of each other.
 template <int Dim>
 std::vector<double> column_weights(const ks::Simulation<Dim>& sim) {
   const ks::Scene& scene = sim.scene();

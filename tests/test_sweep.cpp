@@ -18,10 +18,10 @@
 #include <vector>
 
 #include "engine/core/errors.h"
-#include "sweep/sweep_index.h"
-#include "sweep/sweep_matrix.h"
 #include "run/run_case.h"
 #include "support.h"
+#include "sweep/sweep_index.h"
+#include "sweep/sweep_matrix.h"
 
 extern char** environ;
 

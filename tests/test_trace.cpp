@@ -8,10 +8,10 @@
 #include <filesystem>
 #include <map>
 
+#include "engine/scene/scene.h"
 #include "replay/stage_hashes.h"
 #include "replay/trace.h"
 #include "run/run_case.h"
-#include "engine/scene/scene.h"
 #include "support.h"
 
 namespace fs = std::filesystem;
@@ -38,7 +38,9 @@ TracedRun traced_dam_break(const ks::TraceRegion& region, const std::vector<std:
   return {tracer.trace(), summary["state_hash"]};
 }
 
-double norm2(const std::vector<double>& v, std::size_t at) { return std::hypot(v[at], v[at + 1]); }
+double norm2(const std::vector<double>& v, std::size_t at) {
+  return std::hypot(v[at], v[at + 1]);
+}
 
 }  // namespace
 
@@ -78,7 +80,8 @@ TEST_CASE("a trace agrees with sums over its particles, and its force split adds
     for (std::size_t p = 0; p < P; ++p) {
       const std::size_t k = s * P + p;
       for (int j = 0; j < 9; ++j) {
-        const auto node = node_at.find({static_cast<int>(base[2 * k]) + j % 3, static_cast<int>(base[2 * k + 1]) + j / 3});
+        const auto node =
+            node_at.find({static_cast<int>(base[2 * k]) + j % 3, static_cast<int>(base[2 * k + 1]) + j / 3});
         if (node != node_at.end()) rebuilt[node->second] += weights[k * 9 + j] * mass[k];
       }
     }
@@ -123,9 +126,9 @@ TEST_CASE("at the floor the trace's boundary force is the walls' upward reaction
 TEST_CASE("tracing changes no bit of the run", "[trace]") {
   ks_test::SingleThread one;
   const fs::path out = fs::temp_directory_path() / ks_test::unique_name("kickscope-untraced");
-  const ks::Scene scene = ks::load_scene(
-      ks_test::case_path("dam_break"),
-      {"end_time=0.05", "output.frame_interval=0", "output.checkpoint_interval=0"});
+  const ks::Scene scene =
+      ks::load_scene(ks_test::case_path("dam_break"),
+                     {"end_time=0.05", "output.frame_interval=0", "output.checkpoint_interval=0"});
   const nlohmann::json plain = ks::run_case(scene, {out, "dam", 1, false, {}}).summary;
   fs::remove_all(out);
   CHECK(traced_dam_break({{0.7, 0.1}, {0.8, 0.2}, {}}).hash == plain["state_hash"]);
@@ -135,7 +138,8 @@ TEST_CASE("tracing changes no bit of the run", "[trace]") {
       {"end_time=0.05", "output.frame_interval=0", "output.checkpoint_interval=0", "solver.scheme=usf"});
   const nlohmann::json plain_usf = ks::run_case(usf, {out, "dam", 1, false, {}}).summary;
   fs::remove_all(out);
-  CHECK(traced_dam_break({{0.7, 0.1}, {0.8, 0.2}, {}}, {"solver.scheme=usf"}).hash == plain_usf["state_hash"]);
+  CHECK(traced_dam_break({{0.7, 0.1}, {0.8, 0.2}, {}}, {"solver.scheme=usf"}).hash ==
+        plain_usf["state_hash"]);
 }
 
 TEST_CASE("two stage-hash records are told apart at the first stage that differs", "[trace]") {

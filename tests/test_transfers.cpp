@@ -12,10 +12,10 @@
 #include <vector>
 
 #include "engine/boundary/symmetry_planes.h"
+#include "engine/executor/particle_bins.h"
 #include "engine/kernels/stencil.h"
 #include "engine/state/grid.h"
 #include "engine/state/particles.h"
-#include "engine/executor/particle_bins.h"
 #include "engine/transfers/g2p.h"
 #include "engine/transfers/p2g.h"
 

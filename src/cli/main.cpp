@@ -9,17 +9,17 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "check/check.h"
 #include "engine/core/errors.h"
 #include "io/io_error.h"
 #include "replay/replay.h"
-#include "check/check.h"
 #include "reports/compare.h"
 #include "reports/render.h"
 #include "reports/report_error.h"
-#include "sweep/sweep.h"
 #include "run/run_case.h"
 #include "run/run_summary.h"
 #include "run/stage_plan.h"
+#include "sweep/sweep.h"
 
 namespace {
 
@@ -89,8 +89,9 @@ int main(int argc, char** argv) {
   replay->add_option("--lead", lead, "with --event: start at least this many steps before its onset");
   replay->add_option("--set", replay_overrides, "a what-if: change the variant from the checkpoint on");
   replay->add_option("--threads", replay_threads, "OpenMP threads")->check(CLI::Range(1, 256));
-  replay->add_option("--trace-steps", trace_steps,
-                     "trace.h5: this many steps before the event (or the window's end) to the end; 0: none")
+  replay
+      ->add_option("--trace-steps", trace_steps,
+                   "trace.h5: this many steps before the event (or the window's end) to the end; 0: none")
       ->check(CLI::NonNegativeNumber);
   replay->add_option("--margin", margin_cells, "trace.h5: cells around the event's region")
       ->check(CLI::NonNegativeNumber);
@@ -143,9 +144,11 @@ int main(int argc, char** argv) {
       "check", "run the regression expectations (cases/regression/) and judge them; exit 1 on a regression");
   check->add_option("paths", check_paths,
                     "expectation files (run whatever their tier) or folders (default: cases/regression)");
-  check->add_option("--tier", check_options.tier, "short (CI) or full")->check(CLI::IsMember({"short", "full"}));
+  check->add_option("--tier", check_options.tier, "short (CI) or full")
+      ->check(CLI::IsMember({"short", "full"}));
   check->add_option("--jobs", check_options.jobs, "runs at a time")->check(CLI::Range(1, 4096));
-  check->add_option("--threads", check_options.threads, "OpenMP threads of each run")->check(CLI::Range(1, 256));
+  check->add_option("--threads", check_options.threads, "OpenMP threads of each run")
+      ->check(CLI::Range(1, 256));
   check->add_option("--out", check_options.out_dir, "where the runs go (default: runs/check)");
 
   try {
@@ -233,11 +236,11 @@ int main(int argc, char** argv) {
                     trace["file"].get<std::string>().c_str(), trace["particles"].get<long long>(),
                     trace["nodes"].get<long long>(), trace["steps"][0].get<long long>(),
                     trace["steps"][1].get<long long>());
-        std::printf("  first out   %s\n",
-                    first.is_null() ? "nothing left its bounds"
-                                    : fmt::format("step {}: {}", first["step"].get<long long>(),
-                                                  first["message"].get<std::string>())
-                                          .c_str());
+        std::printf("  first out   %s\n", first.is_null()
+                                              ? "nothing left its bounds"
+                                              : fmt::format("step {}: {}", first["step"].get<long long>(),
+                                                            first["message"].get<std::string>())
+                                                    .c_str());
       }
       std::printf("  status      %s; report in %s/%s/replay.json\n",
                   report["status"].get<std::string>().c_str(), replay_dir.c_str(),

@@ -9,9 +9,9 @@
 #include <system_error>
 #include <type_traits>
 
-#include "io/io_error.h"
 #include "engine/state/state_hash.h"
 #include "io/hdf5_attributes.h"
+#include "io/io_error.h"
 
 namespace ks {
 namespace {
@@ -147,8 +147,8 @@ Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file) {
         throw CheckpointError(fmt::format("{}: /particles/{} is not 2D", file.string(), name));
       space.getSimpleExtentDims(dims);
       if (dims[1] != components<T>())
-        throw CheckpointError(fmt::format("{}: /particles/{} has {} components, expected {}", file.string(), name,
-                                  dims[1], components<T>()));
+        throw CheckpointError(fmt::format("{}: /particles/{} has {} components, expected {}", file.string(),
+                                          name, dims[1], components<T>()));
       array.resize(dims[0]);
       dataset.read(array.data(), element_type<T>());
     });
@@ -170,12 +170,13 @@ Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file) {
   } catch (const H5::Exception& error) {
     throw CheckpointError(fmt::format("{}: unreadable checkpoint ({})", file.string(), error.getDetailMsg()));
   } catch (const nlohmann::json::exception& error) {
-    throw CheckpointError(fmt::format("{}: the scene it holds is not JSON ({})", file.string(), error.what()));
+    throw CheckpointError(
+        fmt::format("{}: the scene it holds is not JSON ({})", file.string(), error.what()));
   }
   const std::string recomputed = hash_hex(hash_state(checkpoint.particles, checkpoint.clock));
   if (recomputed != checkpoint.state_hash)
     throw CheckpointError(fmt::format("{}: corrupt checkpoint (its particles hash to {}, it records {})",
-                              file.string(), recomputed, checkpoint.state_hash));
+                                      file.string(), recomputed, checkpoint.state_hash));
   return checkpoint;
 }
 

@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "engine/simulation/stage_observer.h"
 #include "engine/state/clock.h"
 #include "engine/state/particles.h"
-#include "engine/simulation/stage_observer.h"
 
 namespace ks {
 

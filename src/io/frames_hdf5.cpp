@@ -11,8 +11,8 @@
 #include <string_view>
 #include <system_error>
 
-#include "io/io_error.h"
 #include "io/hdf5_attributes.h"
+#include "io/io_error.h"
 
 namespace ks {
 namespace {

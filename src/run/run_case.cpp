@@ -27,10 +27,18 @@ namespace ks {
 
 namespace {
 
-const std::vector<std::string> kSeriesColumns = {"step",           "time",         "dt",
-                                                 "cfl_effective",  "kinetic_energy", "gravitational_energy",
-                                                 "stored_energy",  "dissipated_energy", "total_energy",
-                                                 "min_J",          "max_J",        "max_speed"};
+const std::vector<std::string> kSeriesColumns = {"step",
+                                                 "time",
+                                                 "dt",
+                                                 "cfl_effective",
+                                                 "kinetic_energy",
+                                                 "gravitational_energy",
+                                                 "stored_energy",
+                                                 "dissipated_energy",
+                                                 "total_energy",
+                                                 "min_J",
+                                                 "max_J",
+                                                 "max_speed"};
 
 template <int Dim>
 void write_frame(FrameWriter& frames, const Simulation<Dim>& sim) {
@@ -52,13 +60,15 @@ struct Start {
   std::optional<Checkpoint<Dim>> checkpoint;
   std::vector<std::string> conformed;  // what a what-if changed of the checkpoint's arrays
 
-  Start(const Scene& scene, const RunOptions& options) : sim(scene), initial_energy(sim.measures().total_energy()) {
+  Start(const Scene& scene, const RunOptions& options)
+      : sim(scene), initial_energy(sim.measures().total_energy()) {
     if (options.resume_from.empty()) return;
     checkpoint = read_checkpoint<Dim>(options.resume_from);
     initial_energy = checkpoint->initial_energy;
     if (options.conform_arrays) conformed = sim.conform(checkpoint->particles);
     if (const std::string why = sim.misfit(checkpoint->particles); !why.empty())
-      throw CheckpointError(fmt::format("{}: not a checkpoint of this run ({})", options.resume_from.string(), why));
+      throw CheckpointError(
+          fmt::format("{}: not a checkpoint of this run ({})", options.resume_from.string(), why));
     sim.restore(checkpoint->particles, checkpoint->clock, checkpoint->dissipated_energy, checkpoint->resorts);
   }
   std::optional<std::int64_t> resumed_at() const {
@@ -78,7 +88,8 @@ class CaseRun {
         start_(scene, options),
         sim_(start_.sim),
         continued_(options.continue_outputs ? start_.resumed_at() : std::nullopt),
-        frame_stem_(start_.resumed_at() ? fmt::format("frames-resumed-{:09d}", *start_.resumed_at()) : "frames") {
+        frame_stem_(start_.resumed_at() ? fmt::format("frames-resumed-{:09d}", *start_.resumed_at())
+                                        : "frames") {
     attach_observers(extra);
     open_outputs();
   }
@@ -86,7 +97,9 @@ class CaseRun {
   nlohmann::json run() {
     ProgressLine progress(options_.progress);
     const auto start = std::chrono::steady_clock::now();
-    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    auto elapsed = [&] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
     while (!sim_.reached_end_time() && (options_.end_step < 0 || sim_.clock().step < options_.end_step)) {
       sim_.step();
       if (!record_step()) break;
@@ -135,10 +148,18 @@ class CaseRun {
 
   void write_series_row() {
     const StateMeasures& m = sim_.measures();
-    row_ = {static_cast<double>(sim_.clock().step), sim_.clock().time,    sim_.clock().last_dt,
-            sim_.effective_cfl(),                   m.kinetic_energy,     m.gravitational_energy,
-            m.stored_energy,                        sim_.dissipated_energy(), m.total_energy(),
-            m.min_J,                                m.max_J,              m.max_speed};
+    row_ = {static_cast<double>(sim_.clock().step),
+            sim_.clock().time,
+            sim_.clock().last_dt,
+            sim_.effective_cfl(),
+            m.kinetic_energy,
+            m.gravitational_energy,
+            m.stored_energy,
+            sim_.dissipated_energy(),
+            m.total_energy(),
+            m.min_J,
+            m.max_J,
+            m.max_speed};
     if (probes_) probes_->append_values(row_);
     series_->row(row_, hash_hex(sim_.state_hash()));
   }
@@ -171,8 +192,8 @@ class CaseRun {
         sim_.clock().step == options_.end_step)
       write_series_row();
     // A frame at every kick's step too, for the kick pictures of `kickscope render`.
-    const bool frame_due =
-        scene_.output.frame_interval > 0.0 && (sim_.clock().time >= next_frame_time_ * (1.0 - 1e-12) || ending);
+    const bool frame_due = scene_.output.frame_interval > 0.0 &&
+                           (sim_.clock().time >= next_frame_time_ * (1.0 - 1e-12) || ending);
     if (kick_found || frame_due) {
       write_frame(*frames_, sim_);
       advance_frame_time();
@@ -271,8 +292,8 @@ std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_
   }
   const std::string bound =
       at_most < std::numeric_limits<std::int64_t>::max() ? fmt::format(" at or before step {}", at_most) : "";
-  throw CheckpointError(fmt::format("cannot resume (or replay): no usable checkpoint{} in {} (it has {})", bound,
-                                    (run_dir / "checkpoints").string(), files.size()));
+  throw CheckpointError(fmt::format("cannot resume (or replay): no usable checkpoint{} in {} (it has {})",
+                                    bound, (run_dir / "checkpoints").string(), files.size()));
 }
 
 nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint) {

@@ -38,9 +38,9 @@ std::string run_lines(const nlohmann::json& s) {
   text += fmt::format("  status      {} at t = {:.4g} s after {} steps{}\n", s["status"].get<std::string>(),
                       s["time"].get<double>(), s["steps"].get<long long>(),
                       s.contains("reason") ? ": " + s["reason"].get<std::string>() : "");
-  text += fmt::format("  speed       {:.2f} s wall, {} particle-steps/s on {} thread(s)\n",
-                      s["wall_seconds"].get<double>(),
-                      with_si_prefix(s["particle_steps_per_second"].get<double>(), ""), s["threads"].get<int>());
+  text += fmt::format(
+      "  speed       {:.2f} s wall, {} particle-steps/s on {} thread(s)\n", s["wall_seconds"].get<double>(),
+      with_si_prefix(s["particle_steps_per_second"].get<double>(), ""), s["threads"].get<int>());
   return text;
 }
 
@@ -64,13 +64,15 @@ std::string metric_lines(const nlohmann::json& m) {
                       m["time_survived"].get<double>(), number_or_dash(m["energy_budget_error"]),
                       with_si_prefix(m["peak_memory_bytes"].get<double>(), "B"));
   text += fmt::format(
-      "  late 10 %   hydrostatic error {} (dynamic column weight {}), checkerboard {}, packing over-fill {}\n",
+      "  late 10 %   hydrostatic error {} (dynamic column weight {}), checkerboard {}, packing over-fill "
+      "{}\n",
       number_or_dash(m["hydrostatic_error_late"]), number_or_dash(m["hydrostatic_error_dynamic_late"]),
       number_or_dash(m["checkerboard_index_late"]), number_or_dash(m["packing_overfill_late"]));
   if (m.contains("oscillation_period_error"))
-    text += fmt::format("  reference   oscillation period {} s against 4 H / c = {:.4g} s: error {}\n",
-                        number_or_dash(m["oscillation_period"]), m["oscillation_period_reference"].get<double>(),
-                        number_or_dash(m["oscillation_period_error"]));
+    text +=
+        fmt::format("  reference   oscillation period {} s against 4 H / c = {:.4g} s: error {}\n",
+                    number_or_dash(m["oscillation_period"]), m["oscillation_period_reference"].get<double>(),
+                    number_or_dash(m["oscillation_period_error"]));
   if (m.contains("surge_front_error"))
     text += fmt::format(
         "  reference   surge front against Martin & Moyce: RMS error {} a over {} of their points\n",
@@ -83,23 +85,28 @@ std::string event_lines(const nlohmann::json& s) {
   if (!s["scene"]["probes"]["enabled"].get<bool>()) return "";
   std::string counts;
   for (const auto& [probe, count] : s["events"]["by_probe"].items())
-    if (count.get<int>() > 0) counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", probe, count.get<int>());
-  std::string text = fmt::format("  events      {} in events.jsonl{}\n", s["events"]["total"].get<long long>(),
-                                 counts.empty() ? "" : " (" + counts + ")");
+    if (count.get<int>() > 0)
+      counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", probe, count.get<int>());
+  std::string text =
+      fmt::format("  events      {} in events.jsonl{}\n", s["events"]["total"].get<long long>(),
+                  counts.empty() ? "" : " (" + counts + ")");
   const nlohmann::json& kick = s["first_kick"];
-  text += kick.is_null() ? std::string("  first kick  none\n")
-                         : fmt::format("  first kick  step {}, t = {:.5g} s: {}\n", kick["step"].get<long long>(),
-                                       kick["time"].get<double>(), kick["message"].get<std::string>());
+  text += kick.is_null()
+              ? std::string("  first kick  none\n")
+              : fmt::format("  first kick  step {}, t = {:.5g} s: {}\n", kick["step"].get<long long>(),
+                            kick["time"].get<double>(), kick["message"].get<std::string>());
   return text;
 }
 
 std::string output_lines(const nlohmann::json& s, const std::filesystem::path& out_dir) {
   const nlohmann::json& outputs = s["outputs"];
-  const int frames = outputs["frames_written"].get<int>(), checkpoints = outputs["checkpoints"]["written"].get<int>();
+  const int frames = outputs["frames_written"].get<int>(),
+            checkpoints = outputs["checkpoints"]["written"].get<int>();
   return fmt::format("  state hash  {}\n", s["state_hash"].get<std::string>()) +
-         fmt::format("  output      {}/  summary.json, series.csv, events.jsonl{}{}\n", out_dir.string(),
-                     frames > 0 ? fmt::format(", {} ({} frames)", outputs["frames"].get<std::string>(), frames) : "",
-                     checkpoints > 0 ? fmt::format(", checkpoints/ ({} written)", checkpoints) : "");
+         fmt::format(
+             "  output      {}/  summary.json, series.csv, events.jsonl{}{}\n", out_dir.string(),
+             frames > 0 ? fmt::format(", {} ({} frames)", outputs["frames"].get<std::string>(), frames) : "",
+             checkpoints > 0 ? fmt::format(", checkpoints/ ({} written)", checkpoints) : "");
 }
 
 }  // namespace

@@ -14,11 +14,13 @@ namespace {
 template <int Dim>
 std::string describe(const Scene& scene) {
   Simulation<Dim> sim(scene);
-  std::string text = fmt::format("kickscope stages  {}  ({}D; {})\n", scene.name, Dim, describe_solver(scene.resolved));
+  std::string text =
+      fmt::format("kickscope stages  {}  ({}D; {})\n", scene.name, Dim, describe_solver(scene.resolved));
   text += "  the scheme's stage list ([points] are where observers may look):\n";
   int number = 0;
   for (const std::string& name : sim.stage_names())
-    text += name.front() == '[' ? fmt::format("          {}\n", name) : fmt::format("    {:>2}  {}\n", ++number, name);
+    text += name.front() == '[' ? fmt::format("          {}\n", name)
+                                : fmt::format("    {:>2}  {}\n", ++number, name);
   std::unique_ptr<ProbeSet<Dim>> probes;
   if (scene.probes.enabled) {
     probes = std::make_unique<ProbeSet<Dim>>(scene, sim);

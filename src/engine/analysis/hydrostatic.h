@@ -3,8 +3,8 @@
 // g times the mass per unit area above it, in vertical columns one cell wide (area h^(d-1)):
 //   P_hyd(p) = |g| sum_q m_q H(y_q - y_p) / h^(d-1),
 // with H a unit step smoothed linearly over one particle layer (thickness `layer`, h / ppc): a particle
-// counts half of its own mass, as the reference form has it, and so do the particles of its own layer. With the
-// sharp step, two particles side by side in a column would be counted one above the other and the
+// counts half of its own mass, as the reference form has it, and so do the particles of its own layer. With
+// the sharp step, two particles side by side in a column would be counted one above the other and the
 // reference itself would be off by +-m g / (2 h^(d-1)), rho0 g h / 8 for 2 x 2 particles per cell.
 // Exact for fluid at rest in layers; the vertical axis is the last one.
 //

@@ -1,8 +1,8 @@
 #pragma once
 // The surge front of a dam break against Martin & Moyce (1952), column width a and height 2a against
 // the back wall x = 0 (cases/martin_moyce.json; the scene's "reference" checks the geometry): their
-// front Z = x / a measured from the back wall, against T = t sqrt(2 g / a) (docs/physics.md, "Validation data").
-// The run's front is the leading particle's x plus half a particle spacing (the particle's extent, so
+// front Z = x / a measured from the back wall, against T = t sqrt(2 g / a) (docs/physics.md, "Validation
+// data"). The run's front is the leading particle's x plus half a particle spacing (the particle's extent, so
 // that Z = 1 at the start), read at each of their times by linear interpolation between steps.
 #include <algorithm>
 #include <array>

@@ -3,15 +3,15 @@
 // parity of their coordinates, and tiles of one colour are two tiles apart, so no two of them touch a
 // common node (a particle in cell c touches nodes c-1..c+2 with every kernel). A node gets its
 // contributions colour by colour, at most one tile's of each, and each tile's particles in array order, so
-// in the same order whatever the thread count: bit-identical results without atomics (docs/architecture.md, "Determinism").
-// The bins also give the node tiles touched this step, so the grid is cleared and updated only there,
-// and the step's partition of the work among the threads: share k is a run of particle tiles holding a
-// part of the particles in proportion to thread k's measured speed (engine/executor/share_pace.h), with their
-// positions in the array (the arrays are in tile order) and the node tiles about them. Every pass of the
-// step splits by it, so a thread finds its particles and nodes in its own core's cache from pass to pass
-// (engine/executor/shares.h). In the passes over particles a thread slowed by the host for a moment gets help; the
-// scatter's tiles and the scatter region's node passes have none (their order is kept by progress counts
-// and team barriers), and the partition's next split evens the threads' times out instead.
+// in the same order whatever the thread count: bit-identical results without atomics (docs/architecture.md,
+// "Determinism"). The bins also give the node tiles touched this step, so the grid is cleared and updated
+// only there, and the step's partition of the work among the threads: share k is a run of particle tiles
+// holding a part of the particles in proportion to thread k's measured speed (engine/executor/share_pace.h),
+// with their positions in the array (the arrays are in tile order) and the node tiles about them. Every pass
+// of the step splits by it, so a thread finds its particles and nodes in its own core's cache from pass to
+// pass (engine/executor/shares.h). In the passes over particles a thread slowed by the host for a moment gets
+// help; the scatter's tiles and the scatter region's node passes have none (their order is kept by progress
+// counts and team barriers), and the partition's next split evens the threads' times out instead.
 #include <omp.h>
 
 #include <algorithm>

@@ -10,8 +10,8 @@
 #include <variant>
 #include <vector>
 
-#include "engine/executor/shares.h"
 #include "engine/core/types.h"
+#include "engine/executor/shares.h"
 #include "engine/kernels/cubic_bspline.h"
 #include "engine/kernels/gimp.h"
 #include "engine/kernels/linear.h"
@@ -132,9 +132,9 @@ class StencilsAhead {
 };
 
 // Calls f(p, stencil of particle p) for every particle p < count, in parallel: the shares `bounds` gives
-// (engine/executor/shares.h; equal ones when empty), what a thread leaves taken by whoever is free, the stencils of
-// each run formed ahead. For updates that are each particle's own (gathers from the grid, moves), so any
-// split gives the same result; f may move particle p itself, whose stencil is formed before f sees it.
+// (engine/executor/shares.h; equal ones when empty), what a thread leaves taken by whoever is free, the
+// stencils of each run formed ahead. For updates that are each particle's own (gathers from the grid, moves),
+// so any split gives the same result; f may move particle p itself, whose stencil is formed before f sees it.
 template <int Dim, class Kernel, class F>
 void for_each_stencil_in_order(const Kernel& kernel, const std::vector<Vec<Dim>>& position, double h,
                                const IVec<Dim>& cells, std::ptrdiff_t count,

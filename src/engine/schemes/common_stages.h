@@ -5,8 +5,10 @@
 #include "engine/schemes/stage_list.h"
 #include "engine/simulation/model.h"
 #include "engine/stages/bin_and_sort.h"
+#include "engine/stages/boundary_conditions.h"
 #include "engine/stages/cell_averaged_j.h"
 #include "engine/stages/flip_blend.h"
+#include "engine/stages/grid_update.h"
 #include "engine/stages/measures.h"
 #include "engine/stages/nodal_pressure_smoothing.h"
 #include "engine/stages/p2g.h"
@@ -40,6 +42,15 @@ void add_stress_and_p2g(StageList<Dim>& list, const Model<Dim>& model) {
     list.team("volume_stress", Touches::particles, volume_stress<Dim>);
     list.add(std::make_unique<P2G<Dim, P2GFields{.mass = true, .momentum = true, .force = true}>>());
   }
+}
+
+// The grid update with the walls' conditions on its velocities, and the point where observers see the
+// updated grid.
+template <int Dim>
+void add_grid_update(StageList<Dim>& list) {
+  list.team("grid_update", Touches::grid, grid_update<Dim>);
+  list.team("boundary_conditions", Touches::grid, boundary_conditions<Dim>);
+  list.observe(StepPoint::after_grid_update);
 }
 
 // The grid field the FLIP family's G2P subtracts, where it is not v^n itself (FLIP): the blend's a v^n,

@@ -1,11 +1,9 @@
 #pragma once
-// MUSL, modified update stress last (Sulsky, Zhou & Schreyer 1995, Comput. Phys. Commun. 87): as USL, but the particles
-// deform with the grid velocity of their updated momenta, mapped back to the grid at the positions the
-// step started from, which filters the grid's noise out of the deformation.
+// MUSL, modified update stress last (Sulsky, Zhou & Schreyer 1995, Comput. Phys. Commun. 87): as USL,
+// but the particles deform with the grid velocity of their updated momenta, mapped back to the grid at
+// the positions the step started from, which filters the grid's noise out of the deformation.
 #include "engine/schemes/common_stages.h"
-#include "engine/stages/boundary_conditions.h"
 #include "engine/stages/g2p.h"
-#include "engine/stages/grid_update.h"
 #include "engine/stages/grid_velocity.h"
 
 namespace ks {
@@ -18,9 +16,7 @@ StageList<Dim> musl_stages(const Model<Dim>& model) {
   add_step_start(list, model);
   add_stress_and_p2g(list, model);
   list.observe(StepPoint::after_p2g);
-  list.team("grid_update", Touches::grid, grid_update<Dim>);
-  list.team("boundary_conditions", Touches::grid, boundary_conditions<Dim>);
-  list.observe(StepPoint::after_grid_update);
+  add_grid_update(list);
   add_flip_grid_field(list, model);
   list.serial(g2p_name<new_velocity>(GridVelocity::updated),
               [](Model<Dim>& m) { g2p<Dim, new_velocity>(m, GridVelocity::updated); });

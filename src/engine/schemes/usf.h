@@ -2,10 +2,8 @@
 // USF, update stress first (Bardenhagen 2002): the particles deform with the grid velocity of the scattered
 // momentum, v^n, and the stress of that deformed state drives the grid update; then they move with v^{n+1}.
 #include "engine/schemes/common_stages.h"
-#include "engine/stages/boundary_conditions.h"
 #include "engine/stages/deformation_update.h"
 #include "engine/stages/g2p.h"
-#include "engine/stages/grid_update.h"
 #include "engine/stages/grid_velocity.h"
 
 namespace ks {
@@ -25,9 +23,7 @@ StageList<Dim> usf_stages(const Model<Dim>& model) {
   list.team("volume_stress", Touches::particles, volume_stress<Dim>);
   list.add(std::make_unique<P2G<Dim, P2GFields{.force = true}>>());
   list.observe(StepPoint::after_p2g);
-  list.team("grid_update", Touches::grid, grid_update<Dim>);
-  list.team("boundary_conditions", Touches::grid, boundary_conditions<Dim>);
-  list.observe(StepPoint::after_grid_update);
+  add_grid_update(list);
   add_flip_grid_field(list, model);
   list.serial(g2p_name<moving>(GridVelocity::updated),
               [](Model<Dim>& m) { g2p<Dim, moving>(m, GridVelocity::updated); });

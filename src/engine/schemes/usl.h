@@ -1,12 +1,9 @@
 #pragma once
 // USL, update stress last (Bardenhagen 2002, "Energy conservation error in the material point method for
-// solid mechanics", J. Comput. Phys. 180): the stress of the state the
-// step starts from drives the grid update, and the particles move and deform with the updated grid
-// velocity v^{n+1}, in one gather.
+// solid mechanics", J. Comput. Phys. 180): the stress of the state the step starts from drives the grid
+// update, and the particles move and deform with the updated grid velocity v^{n+1}, in one gather.
 #include "engine/schemes/common_stages.h"
-#include "engine/stages/boundary_conditions.h"
 #include "engine/stages/g2p.h"
-#include "engine/stages/grid_update.h"
 
 namespace ks {
 
@@ -17,9 +14,7 @@ StageList<Dim> usl_stages(const Model<Dim>& model) {
   add_step_start(list, model);
   add_stress_and_p2g(list, model);
   list.observe(StepPoint::after_p2g);
-  list.team("grid_update", Touches::grid, grid_update<Dim>);
-  list.team("boundary_conditions", Touches::grid, boundary_conditions<Dim>);
-  list.observe(StepPoint::after_grid_update);
+  add_grid_update(list);
   add_flip_grid_field(list, model);
   list.serial(g2p_name<moving_and_deforming>(GridVelocity::updated),
               [](Model<Dim>& m) { g2p<Dim, moving_and_deforming>(m, GridVelocity::updated); });

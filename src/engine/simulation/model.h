@@ -13,11 +13,11 @@
 #include "engine/materials/fluid.h"
 #include "engine/scene/scene.h"
 #include "engine/stages/cell_averaged_j.h"
-#include "engine/state/state_measures.h"
 #include "engine/stages/packing_correction.h"
 #include "engine/state/clock.h"
 #include "engine/state/grid.h"
 #include "engine/state/particles.h"
+#include "engine/state/state_measures.h"
 
 namespace ks {
 

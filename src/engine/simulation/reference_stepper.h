@@ -24,9 +24,10 @@ class ReferenceStepper {
       : scene_(scene), material_(scene.materials.at(0)), eos_(make_eos(material_)) {
     const SolverSpec& s = scene.solver;
     if (scene.dimension != 2 || s.kernel != KernelKind::bspline2 || s.transfer != TransferKind::apic ||
-        s.scheme != SchemeKind::usl || s.deformation != DeformationKind::J || s.stabilization != StabilizationKind::none ||
-        s.fixed_dt || s.wave_speed != WaveSpeedKind::tangent || s.packing_correction > 0 || s.bulk_viscosity > 0 ||
-        s.small_mass_fraction > 0 || scene.materials.size() != 1)
+        s.scheme != SchemeKind::usl || s.deformation != DeformationKind::J ||
+        s.stabilization != StabilizationKind::none || s.fixed_dt || s.wave_speed != WaveSpeedKind::tangent ||
+        s.packing_correction > 0 || s.bulk_viscosity > 0 || s.small_mass_fraction > 0 ||
+        scene.materials.size() != 1)
       throw std::invalid_argument("the reference stepper runs the default variant only");
     grid_ = Grid<2>(scene.cell_size, IVec<2>(std::lround(scene.domain_size[0] / scene.cell_size),
                                              std::lround(scene.domain_size[1] / scene.cell_size)));
@@ -38,12 +39,14 @@ class ReferenceStepper {
   void step() {
     const double dt = time_step(), h = grid_.h, mu = material_.viscosity;
     const Vec<2> g(scene_.gravity[0], scene_.gravity[1]);
-    for (auto* field : {&grid_.momentum, &grid_.force}) std::fill(field->begin(), field->end(), Vec<2>::Zero());
+    for (auto* field : {&grid_.momentum, &grid_.force})
+      std::fill(field->begin(), field->end(), Vec<2>::Zero());
     std::fill(grid_.mass.begin(), grid_.mass.end(), 0.0);
     for (std::size_t p = 0; p < particles_.size(); ++p) {  // P2G
       const double m = particles_.mass[p], J = particles_.J[p];
       const Mat<2> D = 0.5 * (particles_.velocity_gradient[p] + particles_.velocity_gradient[p].transpose());
-      const Mat<2> sigma = -pressure(J) * Mat<2>::Identity() + 2.0 * mu * (D - D.trace() / 3.0 * Mat<2>::Identity());
+      const Mat<2> sigma =
+          -pressure(J) * Mat<2>::Identity() + 2.0 * mu * (D - D.trace() / 3.0 * Mat<2>::Identity());
       const Mat<2> V_sigma = J * particles_.reference_volume[p] * sigma;
       for_stencil(particles_.position[p], [&](int i, double w, const Vec<2>& grad_w, const Vec<2>& dx) {
         grid_.mass[i] += w * m;
@@ -63,7 +66,8 @@ class ReferenceStepper {
     for (std::size_t i = 0; i < grid_.node_count(); ++i) {  // grid update
       const double m = grid_.mass[i];
       grid_.velocity[i] = m > 0.0 ? Vec<2>(grid_.momentum[i] / m) : Vec<2>::Zero();
-      grid_.velocity_new[i] = m > 0.0 ? Vec<2>(grid_.velocity[i] + dt * grid_.force[i] / m) : grid_.velocity[i];
+      grid_.velocity_new[i] =
+          m > 0.0 ? Vec<2>(grid_.velocity[i] + dt * grid_.force[i] / m) : grid_.velocity[i];
     }
     for_images([&](int axis, int node, int image, bool on_wall) {  // mirror: the twin's image fills a ghost
       if (on_wall) {
@@ -122,7 +126,8 @@ class ReferenceStepper {
     const double h = grid_.h;
     int base[2];
     double w[2][3], dw[2][3];
-    for (int d = 0; d < 2; ++d) QuadraticBSplineKernel{}.weights(x[d] / h, grid_.cells[d], base[d], w[d], dw[d]);
+    for (int d = 0; d < 2; ++d)
+      QuadraticBSplineKernel{}.weights(x[d] / h, grid_.cells[d], base[d], w[d], dw[d]);
     for (int b = 0; b < 3; ++b)
       for (int a = 0; a < 3; ++a) {
         const IVec<2> node(base[0] + a, base[1] + b);

@@ -43,7 +43,8 @@ inline const MaterialSpec& fluid_of(const Scene& scene) {
   const int material = scene.bodies.front().material_index;
   for (std::size_t b = 1; b < scene.bodies.size(); ++b)
     if (scene.bodies[b].material_index != material)
-      throw SceneError("bodies[" + std::to_string(b) + "].material", "the material of bodies[0] (one fluid per scene)",
+      throw SceneError("bodies[" + std::to_string(b) + "].material",
+                       "the material of bodies[0] (one fluid per scene)",
                        "\"" + scene.bodies[b].material + "\"");
   return scene.materials.at(material);
 }
@@ -65,17 +66,19 @@ Model<Dim>::Model(const Scene& scene)
       eos(make_eos(material)),
       gravity(detail::to_vec<Dim>(scene.gravity)),
       domain_size(detail::to_vec<Dim>(scene.domain_size)),
-      min_acceleration_mass(scene.solver.small_mass_fraction * material.density * std::pow(scene.cell_size, Dim)),
+      min_acceleration_mass(scene.solver.small_mass_fraction * material.density *
+                            std::pow(scene.cell_size, Dim)),
       particles(seed_particles<Dim>(scene, material, eos)),
-      grid(scene.cell_size,
-           (domain_size / scene.cell_size).array().round().template cast<int>().matrix()),
+      grid(scene.cell_size, (domain_size / scene.cell_size).array().round().template cast<int>().matrix()),
       bins(grid) {
   const std::size_t n = particles.size();
   if (solver.transfer == TransferKind::apic) particles.affine.assign(n, Mat<Dim>::Zero());
-  if (material.viscosity > 0.0 || solver.bulk_viscosity > 0.0) particles.velocity_gradient.assign(n, Mat<Dim>::Zero());
+  if (material.viscosity > 0.0 || solver.bulk_viscosity > 0.0)
+    particles.velocity_gradient.assign(n, Mat<Dim>::Zero());
   if (solver.deformation != DeformationKind::J) {
     particles.deformation_gradient.resize(n);
-    for (std::size_t p = 0; p < n; ++p) particles.deformation_gradient[p] = isotropic_deformation_gradient<Dim>(particles.J[p]);
+    for (std::size_t p = 0; p < n; ++p)
+      particles.deformation_gradient[p] = isotropic_deformation_gradient<Dim>(particles.J[p]);
   }
   volume_stress.resize(n);
   // USF forms the stress after its own deformation update, pressure smoothing from the smoothed pressure;
@@ -90,7 +93,8 @@ Model<Dim>::Model(const Scene& scene)
     pressure.resize(n);
     smoothed_pressure.resize(n);
   }
-  if (solver.stabilization == StabilizationKind::cell_J) cell_averaged_J = std::make_unique<CellAveragedJ<Dim>>(grid);
+  if (solver.stabilization == StabilizationKind::cell_J)
+    cell_averaged_J = std::make_unique<CellAveragedJ<Dim>>(grid);
   if (solver.packing_correction > 0.0)
     packing_correction =
         std::make_unique<PackingCorrection<Dim>>(grid, solver.packing_correction, solver.packing_fill_gaps);
@@ -102,7 +106,8 @@ Model<Dim>::Model(const Scene& scene)
 }
 
 template <int Dim>
-Simulation<Dim>::Simulation(const Scene& scene) : scene_(scene), model_(scene), stages_(scheme_stages(model_)) {
+Simulation<Dim>::Simulation(const Scene& scene)
+    : scene_(scene), model_(scene), stages_(scheme_stages(model_)) {
   refresh_measures(model_);
   plan();
 }
@@ -236,9 +241,9 @@ MemoryUse Simulation<Dim>::memory_use() const {
                         bytes_of(m.xpic_particle) + m.bins.particle_bytes() +
                         (m.cell_averaged_J ? m.cell_averaged_J->particle_bytes() : 0) +
                         (m.packing_correction ? m.packing_correction->particle_bytes() : 0);
-  use.grid_bytes = bytes_of(grid.mass) + bytes_of(grid.momentum) + bytes_of(grid.force) + bytes_of(grid.velocity) +
-                   bytes_of(grid.velocity_new) + bytes_of(grid.velocity_aux) + bytes_of(grid.scalar) +
-                   bytes_of(m.xpic_previous) + bytes_of(m.xpic_next) +
+  use.grid_bytes = bytes_of(grid.mass) + bytes_of(grid.momentum) + bytes_of(grid.force) +
+                   bytes_of(grid.velocity) + bytes_of(grid.velocity_new) + bytes_of(grid.velocity_aux) +
+                   bytes_of(grid.scalar) + bytes_of(m.xpic_previous) + bytes_of(m.xpic_next) +
                    (m.cell_averaged_J ? m.cell_averaged_J->grid_bytes() : 0) +
                    (m.packing_correction ? m.packing_correction->grid_bytes() : 0);
   return use;

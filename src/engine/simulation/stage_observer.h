@@ -31,7 +31,8 @@ enum class StepPoint { after_p2g, after_grid_update, after_g2p, end_of_step };
 inline constexpr int kStepPointCount = 4;
 
 inline const char* to_string(StepPoint point) {
-  constexpr const char* names[kStepPointCount] = {"after_p2g", "after_grid_update", "after_g2p", "end_of_step"};
+  constexpr const char* names[kStepPointCount] = {"after_p2g", "after_grid_update", "after_g2p",
+                                                  "end_of_step"};
   return names[static_cast<int>(point)];
 }
 

@@ -143,10 +143,12 @@ class CellAveragedJ {
 // 1 / (2 d).
 template <int Dim>
 void cell_averaged_J_update(Model<Dim>& model) {
-  const double theta = std::min(model.solver.cell_J_diffusion * std::min(model.effective_cfl, 1.0), 0.5 / Dim);
+  const double theta =
+      std::min(model.solver.cell_J_diffusion * std::min(model.effective_cfl, 1.0), 0.5 / Dim);
   std::visit(
       [&](const auto& eos) {
-        model.cell_averaged_J->apply(model.grid, model.particles, theta, model.material.density * model.gravity,
+        model.cell_averaged_J->apply(model.grid, model.particles, theta,
+                                     model.material.density * model.gravity,
                                      [&](double J) { return 1.0 / eos.tangent_bulk_modulus(J); });
       },
       model.eos);

@@ -134,8 +134,8 @@ void g2p(Model<Dim>& model, GridVelocity deforming) {
         using Kernel = std::decay_t<decltype(kernel)>;
         detail::with_g2p_rules<Parts.velocity, Parts.deformation>(
             rule, model.solver.deformation, [&](auto r, auto d) {
-              g2p<Dim, Kernel, decltype(r)::value, decltype(d)::value, Parts>(kernel, fields, model.dt, model.grid,
-                                                                             model.particles);
+              g2p<Dim, Kernel, decltype(r)::value, decltype(d)::value, Parts>(kernel, fields, model.dt,
+                                                                              model.grid, model.particles);
             });
       },
       model.kernel);

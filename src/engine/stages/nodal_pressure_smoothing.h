@@ -21,7 +21,9 @@ void nodal_pressure_smoothing(Model<Dim>& model) {
       },
       model.eos);
   std::visit(
-      [&](const auto& kernel) { p2g_mass_weighted(kernel, particles, model.pressure, model.bins, grid, grid.scalar); },
+      [&](const auto& kernel) {
+        p2g_mass_weighted(kernel, particles, model.pressure, model.bins, grid, grid.scalar);
+      },
       model.kernel);
   fold_into_domain(grid, model.bins, grid.scalar);
   model.bins.for_each_active_node(grid, [&](int i) {
@@ -31,7 +33,8 @@ void nodal_pressure_smoothing(Model<Dim>& model) {
   mirror_into_ghosts(grid, model.bins, grid.scalar);
   std::visit(
       [&](const auto& kernel) {
-        g2p_interpolate(kernel, grid.scalar, grid, particles, model.bins.particle_bounds(), model.smoothed_pressure);
+        g2p_interpolate(kernel, grid.scalar, grid, particles, model.bins.particle_bounds(),
+                        model.smoothed_pressure);
       },
       model.kernel);
 }

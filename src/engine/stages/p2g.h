@@ -25,10 +25,10 @@ class P2G final : public TeamStage<Dim> {
           using Kernel = std::decay_t<decltype(kernel)>;
           if (Fields.momentum && model.solver.transfer == TransferKind::apic)
             p2g_by_team<Dim, Kernel, Fields.momentum, Fields>(kernel, model.particles, model.volume_stress,
-                                                             model.gravity, model.bins, model.grid, pass_);
+                                                              model.gravity, model.bins, model.grid, pass_);
           else
-            p2g_by_team<Dim, Kernel, false, Fields>(kernel, model.particles, model.volume_stress, model.gravity,
-                                                   model.bins, model.grid, pass_);
+            p2g_by_team<Dim, Kernel, false, Fields>(kernel, model.particles, model.volume_stress,
+                                                    model.gravity, model.bins, model.grid, pass_);
         },
         model.kernel);
     barrier.wait();

@@ -27,10 +27,10 @@
 #include <vector>
 
 #include "engine/boundary/symmetry_planes.h"
+#include "engine/executor/particle_bins.h"
 #include "engine/kernels/stencil.h"
 #include "engine/state/grid.h"
 #include "engine/state/particles.h"
-#include "engine/executor/particle_bins.h"
 #include "engine/transfers/p2g.h"
 
 namespace ks {
@@ -121,8 +121,11 @@ class PackingCorrection {
 // down its gradient (after G2P).
 template <int Dim>
 void packing_overfill(Model<Dim>& model) {
-  std::visit([&](const auto& kernel) { model.packing_correction->measure(kernel, model.particles, model.bins, model.grid); },
-             model.kernel);
+  std::visit(
+      [&](const auto& kernel) {
+        model.packing_correction->measure(kernel, model.particles, model.bins, model.grid);
+      },
+      model.kernel);
 }
 template <int Dim>
 void particle_shifting(Model<Dim>& model) {

@@ -15,10 +15,12 @@ double regular_time_step(const Model<Dim>& model) {
   const SolverSpec& solver = model.solver;
   if (solver.fixed_dt) return *solver.fixed_dt;
   const double h = model.grid.h;
-  const double signal = solver.wave_speed == WaveSpeedKind::tangent ? model.measures.max_signal_speed_tangent
-                                                                     : model.measures.max_signal_speed_initial_K;
+  const double signal = solver.wave_speed == WaveSpeedKind::tangent
+                            ? model.measures.max_signal_speed_tangent
+                            : model.measures.max_signal_speed_initial_K;
   double dt = solver.cfl * h / signal;
-  if (model.material.viscosity > 0.0) dt = std::min(dt, model.material.density * h * h / (2.0 * Dim * model.material.viscosity));
+  if (model.material.viscosity > 0.0)
+    dt = std::min(dt, model.material.density * h * h / (2.0 * Dim * model.material.viscosity));
   if (solver.bulk_viscosity > 0.0)
     dt = std::min(dt, h / (2.0 * Dim * solver.bulk_viscosity * model.measures.max_signal_speed_tangent));
   return dt;

@@ -25,8 +25,9 @@ void volume_stress(Model<Dim>& model, TeamBarrier&) {
           const double P = smoothed ? model.smoothed_pressure[p] : eos.pressure(J);
           const double mu_b =
               alpha_h > 0.0 ? bulk_viscosity_coefficient(alpha_h, rho0, J, eos.tangent_bulk_modulus(J)) : 0.0;
-          model.volume_stress[p] = fluid_volume_stress<Dim>(
-              P, J, particles.reference_volume[p], has_L ? &particles.velocity_gradient[p] : nullptr, mu, mu_b);
+          model.volume_stress[p] =
+              fluid_volume_stress<Dim>(P, J, particles.reference_volume[p],
+                                       has_L ? &particles.velocity_gradient[p] : nullptr, mu, mu_b);
         }
       },
       model.eos);

@@ -2,16 +2,16 @@
 // Particles as a structure of arrays. Optional arrays are allocated only when the scene needs them
 // (docs/architecture.md, "Model only what the scene needs"): the affine matrix for APIC, the velocity
 // gradient for viscosity, the deformation gradient when the scheme tracks F rather than J.
-// The observed arrays are computed only for probes (engine/simulation/stage_observer.h): they never feed back into
-// the motion, so they are not part of the state hash.
+// The observed arrays are computed only for probes (engine/simulation/stage_observer.h): they never feed back
+// into the motion, so they are not part of the state hash.
 #include <algorithm>
 #include <cstdint>
 #include <tuple>
 #include <type_traits>
 #include <vector>
 
-#include "engine/executor/gather.h"
 #include "engine/core/types.h"
+#include "engine/executor/gather.h"
 
 namespace ks {
 

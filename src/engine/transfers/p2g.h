@@ -8,11 +8,11 @@
 #include <utility>
 #include <vector>
 
+#include "engine/executor/particle_bins.h"
 #include "engine/executor/team_barrier.h"
 #include "engine/kernels/stencil.h"
 #include "engine/state/grid.h"
 #include "engine/state/particles.h"
-#include "engine/executor/particle_bins.h"
 
 namespace ks {
 
@@ -26,8 +26,8 @@ struct P2GFields {
 // every thread of a parallel region, `pass` from bins.begin_colored_pass() (ParticleBins).
 template <int Dim, class Kernel, class F>
 void for_each_stencil_colored_by_team(const Kernel& kernel, const Particles<Dim>& particles,
-                                      const ParticleBins<Dim>& bins, const Grid<Dim>& grid, std::uint32_t pass,
-                                      F&& f) {
+                                      const ParticleBins<Dim>& bins, const Grid<Dim>& grid,
+                                      std::uint32_t pass, F&& f) {
   const double h = grid.h, inv_h = 1.0 / grid.h;
   const IVec<Dim> cells = grid.cells;
   bins.tiles_colored_by_team(pass, [&](const std::uint32_t* tile_particles, std::ptrdiff_t count) {
