@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """How well the particles of a 2D kickscope run fill their volumes, and how rough the pressure is from cell
-to cell, read from the run's HDF5 frames (reports/kinematic-anomaly.md, "The noise left at 1.5 MPa").
+to cell, read from the run's HDF5 frames (reports/kinematic-anomaly.md, mechanism C).
 
     python3 reports/investigation/frame_packing.py RUN_DIR [RUN_DIR ...] [--times 1 2.5 5]
 
