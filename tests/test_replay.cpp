@@ -90,7 +90,9 @@ TEST_CASE(
   // stage by stage, so the finding blames the run, at that step.
   {
     std::ifstream in(run / "series.csv");
-    std::string all(std::istreambuf_iterator<char>(in), {}), row = "\n" + std::to_string(onset - 10) + ",";
+    std::string all(std::istreambuf_iterator<char>(in), {});
+    std::string row = std::to_string(onset - 10) + ",";  // the row's start, after the newline before it
+    row.insert(row.begin(), '\n');
     const std::size_t at = all.find(row), end = all.find('\n', at + 1);
     REQUIRE(at != std::string::npos);
     all.replace(end - 16, 16, "0123456789abcdef");
