@@ -52,7 +52,8 @@ int full_runs(const ks_bench::Options& options) {
         std::vector<std::string> overrides = options.overrides;
         overrides.push_back(on ? "probes.enabled=true" : "probes.enabled=false");
         const ks::Scene scene = ks::load_scene(case_file, overrides);
-        const double wall = ks::run_case(scene, {out, case_file, threads, false, {}}).summary["wall_seconds"];
+        const double wall = ks::run_case(scene, {.out_dir = out, .case_name = case_file, .threads = threads})
+                                .summary["wall_seconds"];
         (on ? probed : bare).push_back(wall);
       }
     const double b = ks_bench::median(bare), p = ks_bench::median(probed);

@@ -244,9 +244,13 @@ template <int Dim>
 nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
   const bool what_if = !request.overrides.empty();
   const std::int64_t start = checkpoint_step(plan.checkpoint);
-  RunOptions options{plan.out, plan.checkpoint.string(), request.threads, false, plan.checkpoint, false,
-                     plan.to};
-  options.conform_arrays = what_if;
+  RunOptions options{.out_dir = plan.out,
+                     .case_name = plan.checkpoint.string(),
+                     .threads = request.threads,
+                     .resume_from = plan.checkpoint,
+                     .continue_outputs = false,
+                     .end_step = plan.to,
+                     .conform_arrays = what_if};
 
   const TraceRegion region = trace_region<Dim>(request, plan);
   const std::int64_t anchor = plan.event.is_object() ? plan.event["step"].get<std::int64_t>() : plan.to;

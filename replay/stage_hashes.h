@@ -31,8 +31,10 @@ inline std::optional<Divergence> first_divergence(const StageHashes& a, const St
     const auto& grid_a = a.grid.at(step);
     const auto& grid_b = b.grid.at(step);
     for (int s = 0; s < kStepPointCount; ++s) {
-      if (grid_a[s] != grid_b[s]) return Divergence{step, static_cast<StepPoint>(s), false};
-      if (hashes[s] != other->second[s]) return Divergence{step, static_cast<StepPoint>(s), true};
+      if (grid_a[s] != grid_b[s])
+        return Divergence{.step = step, .stage = static_cast<StepPoint>(s), .in_particles = false};
+      if (hashes[s] != other->second[s])
+        return Divergence{.step = step, .stage = static_cast<StepPoint>(s), .in_particles = true};
     }
   }
   return std::nullopt;

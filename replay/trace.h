@@ -91,7 +91,7 @@ class TraceRecorder final : public StageObserver<Dim> {
       : region_(std::move(region)), margin_(margin_cells), first_(first_step), last_(last_step) {}
 
   // Stresses need L also for inviscid fluids.
-  static ObservedFields needs() { return {false, true}; }
+  static ObservedFields needs() { return {.velocity_gradient = true}; }
 
   void at_point(StepPoint stage, const Simulation<Dim>& sim) override {
     const bool done = stage == StepPoint::end_of_step;

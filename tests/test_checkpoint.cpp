@@ -116,7 +116,8 @@ TEST_CASE("a run keeps a ring of checkpoints, the newest ones", "[checkpoint]") 
   const ks::Scene scene = ks::load_scene(case_path("column_oscillation"),
                                          {"output.checkpoint_interval=40", "output.checkpoints_kept=3",
                                           "output.frame_interval=0", "end_time=0.02"});
-  const nlohmann::json summary = ks::run_case(scene, {folder.path, "column", 1, false, {}}).summary;
+  const nlohmann::json summary =
+      ks::run_case(scene, {.out_dir = folder.path, .case_name = "column", .threads = 1}).summary;
   const long steps = summary["steps"];
   const auto files = ks::list_checkpoints(folder.path / "checkpoints");
   REQUIRE(files.size() == 3);
@@ -152,10 +153,11 @@ TEST_CASE("a run stopped and resumed has the straight run's state hash at every 
     const ks::Scene scene = ks::load_scene(case_path("column_oscillation"), overrides);
     const fs::path straight = folder.path / "straight", stopped = folder.path / "stopped";
     fs::remove_all(straight), fs::remove_all(stopped);
-    ks::run_case(scene, {straight, "column", 1, false, {}});
+    ks::run_case(scene, {.out_dir = straight, .case_name = "column", .threads = 1});
     std::vector<std::string> shorter = overrides;
     shorter.emplace_back("end_time=0.07");
-    ks::run_case(ks::load_scene(case_path("column_oscillation"), shorter), {stopped, "column", 1, false, {}});
+    ks::run_case(ks::load_scene(case_path("column_oscillation"), shorter),
+                 {.out_dir = stopped, .case_name = "column", .threads = 1});
 
     std::vector<std::string> skipped;
     const fs::path checkpoint = ks::newest_usable_checkpoint(stopped, skipped);
@@ -180,10 +182,12 @@ TEST_CASE("a resumed run's probes go on as if never stopped: the same series and
   const std::vector<std::string> overrides = {"solver.dt=0.00062", "output.checkpoint_interval=500",
                                               "output.frame_interval=0", "end_time=2"};
   const fs::path straight = folder.path / "straight", stopped = folder.path / "stopped";
-  ks::run_case(ks::load_scene(case_path("dam_break"), overrides), {straight, "dam", 2, false, {}});
+  ks::run_case(ks::load_scene(case_path("dam_break"), overrides),
+               {.out_dir = straight, .case_name = "dam", .threads = 2});
   std::vector<std::string> shorter = overrides;
   shorter.emplace_back("end_time=1.0");
-  ks::run_case(ks::load_scene(case_path("dam_break"), shorter), {stopped, "dam", 1, false, {}});
+  ks::run_case(ks::load_scene(case_path("dam_break"), shorter),
+               {.out_dir = stopped, .case_name = "dam", .threads = 1});
   std::vector<std::string> skipped;
   const fs::path checkpoint = ks::newest_usable_checkpoint(stopped, skipped);
   REQUIRE(checkpoint.filename() == ks::checkpoint_name(1500));
@@ -208,7 +212,7 @@ TEST_CASE("resuming skips a corrupt newest checkpoint and never starts over", "[
   const ks::Scene scene =
       ks::load_scene(case_path("column_oscillation"),
                      {"output.checkpoint_interval=100", "output.frame_interval=0", "end_time=0.03"});
-  ks::run_case(scene, {folder.path, "column", 1, false, {}});
+  ks::run_case(scene, {.out_dir = folder.path, .case_name = "column", .threads = 1});
   auto files = ks::list_checkpoints(folder.path / "checkpoints");
   REQUIRE(files.size() >= 2);
   fs::resize_file(files.back(), fs::file_size(files.back()) / 3);  // as if killed while copying it

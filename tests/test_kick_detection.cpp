@@ -59,7 +59,7 @@ LabelledRun run_labelled(
   all.push_back("output.frame_interval=0");
   const ks::Scene scene = ks::load_scene(case_path(case_name), all);
   LabelledRun run;
-  run.summary = ks::run_case(scene, {out, case_name, 1, false, {}}).summary;
+  run.summary = ks::run_case(scene, {.out_dir = out, .case_name = case_name, .threads = 1}).summary;
   std::ifstream events(out / "events.jsonl");
   for (std::string line; std::getline(events, line);) {
     run.events.push_back(json::parse(line));

@@ -168,10 +168,11 @@ TEST_CASE("summary metrics: the energy budget error is series.csv's, and the pro
   const ks::Scene scene = ks::load_scene(case_path("dam_break"), overrides);
   std::vector<std::string> bare = overrides;
   bare.push_back("probes.enabled=false");
-  nlohmann::json probed = ks::run_case(scene, {with.path, "dam", 1, false, {}}).summary["metrics"];
-  nlohmann::json unprobed =
-      ks::run_case(ks::load_scene(case_path("dam_break"), bare), {without.path, "dam", 1, false, {}})
-          .summary["metrics"];
+  nlohmann::json probed =
+      ks::run_case(scene, {.out_dir = with.path, .case_name = "dam", .threads = 1}).summary["metrics"];
+  nlohmann::json unprobed = ks::run_case(ks::load_scene(case_path("dam_break"), bare),
+                                         {.out_dir = without.path, .case_name = "dam", .threads = 1})
+                                .summary["metrics"];
 
   const auto series = read_series(with.path / "series.csv");
   const double E0 = series.at("total_energy").front();

@@ -31,7 +31,7 @@ TEST_CASE("render draws every frame, the GIF, each kick with its frame, and the 
     const ks::Scene scene =
         ks::load_scene(ks_test::case_path("dam_break"),
                        {"solver.dt=0.002", "output.frame_interval=0.004", "output.checkpoint_interval=0"});
-    ks::run_case(scene, {run, "dam_break", 1, false, {}});
+    ks::run_case(scene, {.out_dir = run, .case_name = "dam_break", .threads = 1});
   }
   std::vector<std::int64_t> kick_steps;
   {
@@ -77,7 +77,7 @@ TEST_CASE("render refuses a folder without summary.json and a run without frames
     const ks::Scene scene =
         ks::load_scene(ks_test::case_path("dam_break"),
                        {"end_time=0.004", "output.frame_interval=0", "output.checkpoint_interval=0"});
-    ks::run_case(scene, {dir / "no_frames", "dam_break", 1, false, {}});
+    ks::run_case(scene, {.out_dir = dir / "no_frames", .case_name = "dam_break", .threads = 1});
   }
   REQUIRE_THROWS_WITH(ks::render_run(dir / "no_frames", {false}), Catch::Contains("no frames.h5"));
   // The command: exit code 2, nothing drawn.

@@ -24,7 +24,8 @@ TEST_CASE(
   const ks::Scene scene = ks::load_scene(
       ks_test::case_path("dam_break"),
       {"solver.dt=0.00062", "output.checkpoint_interval=250", "output.frame_interval=0", "end_time=2"});
-  const nlohmann::json summary = ks::run_case(scene, {run, "dam", 2, false, {}}).summary;
+  const nlohmann::json summary =
+      ks::run_case(scene, {.out_dir = run, .case_name = "dam", .threads = 2}).summary;
   REQUIRE(summary["first_kick"].is_object());
   const long onset = summary["first_kick"]["step"];
   int kick_line = -1;

@@ -40,7 +40,7 @@ void tiny_run(const fs::path& sweep, const std::string& name, std::vector<std::s
   overrides.push_back("end_time=0.02");
   overrides.push_back("output.checkpoint_interval=0");
   const ks::Scene scene = ks::load_scene(ks_test::case_path("dam_break"), overrides);
-  ks::run_case(scene, {sweep / "runs" / name, "dam_break", 1, false, {}});
+  ks::run_case(scene, {.out_dir = sweep / "runs" / name, .case_name = "dam_break", .threads = 1});
 }
 
 // A hand-made summary: the keys a report reads, a solver kernel to tell variants apart.

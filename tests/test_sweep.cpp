@@ -195,8 +195,9 @@ TEST_CASE("a sweep on two jobs runs every combination as kickscope run would, an
       ks::load_scene(ks_test::case_path("dam_break"),
                      {"end_time=0.01", "output.frame_interval=0", "output.checkpoint_interval=0",
                       "solver.dt=0.0005", "solver.transfer=apic", "solver.kernel=bspline2"});
-  CHECK(ks::run_case(scene, {direct.path, "dam", 1, false, {}}).summary["state_hash"] ==
-        read_json(out / run0["summary"].get<std::string>())["state_hash"]);
+  CHECK(
+      ks::run_case(scene, {.out_dir = direct.path, .case_name = "dam", .threads = 1}).summary["state_hash"] ==
+      read_json(out / run0["summary"].get<std::string>())["state_hash"]);
 
   // Rerun: nothing to do, every summary left as it was.
   const std::string kept = read_text(out / run0["summary"].get<std::string>());

@@ -31,7 +31,7 @@ TracedRun traced_dam_break(const ks::TraceRegion& region, const std::vector<std:
   overrides.insert(overrides.end(), extra.begin(), extra.end());
   const ks::Scene scene = ks::load_scene(ks_test::case_path("dam_break"), overrides);
   ks::TraceRecorder<2> tracer(region, 3, 40, 45);
-  ks::RunOptions options{out, "dam", 1, false, {}};
+  ks::RunOptions options{.out_dir = out, .case_name = "dam", .threads = 1};
   const nlohmann::json summary =
       ks::run_scene<2>(scene, options, {&tracer, ks::TraceRecorder<2>::needs()}).summary;
   fs::remove_all(out);
@@ -129,14 +129,16 @@ TEST_CASE("tracing changes no bit of the run", "[trace]") {
   const ks::Scene scene =
       ks::load_scene(ks_test::case_path("dam_break"),
                      {"end_time=0.05", "output.frame_interval=0", "output.checkpoint_interval=0"});
-  const nlohmann::json plain = ks::run_case(scene, {out, "dam", 1, false, {}}).summary;
+  const nlohmann::json plain =
+      ks::run_case(scene, {.out_dir = out, .case_name = "dam", .threads = 1}).summary;
   fs::remove_all(out);
   CHECK(traced_dam_break({{0.7, 0.1}, {0.8, 0.2}, {}}).hash == plain["state_hash"]);
   // The same with a scheme that has stages in another order.
   const ks::Scene usf = ks::load_scene(
       ks_test::case_path("dam_break"),
       {"end_time=0.05", "output.frame_interval=0", "output.checkpoint_interval=0", "solver.scheme=usf"});
-  const nlohmann::json plain_usf = ks::run_case(usf, {out, "dam", 1, false, {}}).summary;
+  const nlohmann::json plain_usf =
+      ks::run_case(usf, {.out_dir = out, .case_name = "dam", .threads = 1}).summary;
   fs::remove_all(out);
   CHECK(traced_dam_break({{0.7, 0.1}, {0.8, 0.2}, {}}, {"solver.scheme=usf"}).hash ==
         plain_usf["state_hash"]);

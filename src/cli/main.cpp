@@ -302,8 +302,11 @@ int main(int argc, char** argv) {
     const ks::Scene scene = checkpoint.empty()
                                 ? ks::load_scene(case_file, overrides)
                                 : ks::parse_scene(ks::checkpoint_scene(checkpoint), overrides, "resumed");
-    ks::RunOptions options{out_dir, case_file, threads, static_cast<bool>(isatty(fileno(stderr))),
-                           checkpoint};
+    const ks::RunOptions options{.out_dir = out_dir,
+                                 .case_name = case_file,
+                                 .threads = threads,
+                                 .progress = static_cast<bool>(isatty(fileno(stderr))),
+                                 .resume_from = checkpoint};
     const ks::RunOutcome outcome = ks::run_case(scene, options);
     std::fputs(ks::format_summary(outcome.summary, out_dir).c_str(), stdout);
     return 0;

@@ -16,14 +16,14 @@
 namespace ks {
 
 struct RunOptions {
-  std::filesystem::path out_dir;
-  std::string case_name;  // the case file as given, for the summary
+  std::filesystem::path out_dir = {};
+  std::string case_name = {};  // the case file as given, for the summary
   int threads = 1;
-  bool progress = false;              // a live progress line on stderr (for terminals)
-  std::filesystem::path resume_from;  // a checkpoint of a run in out_dir to continue from (empty: start)
-  bool continue_outputs = true;       // resuming: continue out_dir's series and events (false: new ones)
-  std::int64_t end_step = -1;         // stop after this step (a replay window), -1: at the end time
-  bool conform_arrays = false;        // resuming another variant's state (a what-if): Simulation::conform
+  bool progress = false;                   // a live progress line on stderr (for terminals)
+  std::filesystem::path resume_from = {};  // a checkpoint of a run in out_dir to continue from (empty: start)
+  bool continue_outputs = true;            // resuming: continue out_dir's series and events (false: new ones)
+  std::int64_t end_step = -1;              // stop after this step (a replay window), -1: at the end time
+  bool conform_arrays = false;  // resuming another variant's state (a what-if): Simulation::conform
 };
 
 struct RunOutcome {
