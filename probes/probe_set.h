@@ -15,6 +15,7 @@
 #include "probes/motion_probe.h"
 #include "probes/particle_scan.h"
 #include "probes/pressure_noise_probe.h"
+#include "probes/pressure_solve_probe.h"
 #include "probes/small_mass_probe.h"
 
 namespace ks {
@@ -42,7 +43,10 @@ class ProbeSet final : public StageObserver<Dim> {
       add(std::make_unique<GridCrossingProbe<Dim>>(spec.grid_crossing, sim, *scan_));
     if (spec.J.enabled) add(std::make_unique<JacobianProbe<Dim>>(spec.J, *scan_));
     if (spec.motion.enabled) add(std::make_unique<MotionProbe<Dim>>(spec.motion, scales, *scan_));
-    if (spec.cfl.enabled) add(std::make_unique<CflProbe<Dim>>(spec.cfl));
+    // The implicit integrator passes the acoustic CFL limit by design; its own probe watches its solve.
+    const bool implicit = scene.solver.integrator == IntegratorKind::implicit_pressure;
+    if (spec.cfl.enabled && !implicit) add(std::make_unique<CflProbe<Dim>>(spec.cfl));
+    if (implicit) add(std::make_unique<PressureSolveProbe<Dim>>());
     add(std::make_unique<IntegrityProbe<Dim>>(*scan_));
     if (spec.pressure_noise.enabled)
       add(std::make_unique<PressureNoiseProbe<Dim>>(spec.pressure_noise, scales, scene));

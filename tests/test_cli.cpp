@@ -174,6 +174,13 @@ TEST_CASE("bad input exits 2, names the JSON path and creates no output folder",
   SECTION("a negative bulk modulus in a --set") {
     require_refused(good_case, kShortRun + " --set materials.water.K=-1e5", "materials.water.K");
   }
+  SECTION("an unknown integrator, a negative pressure tolerance, a dt_max <= 0 in a --set") {
+    require_refused(good_case, kShortRun + " --set solver.integrator=semi_implicit", "solver.integrator");
+    require_refused(good_case, kShortRun + " --set solver.integrator=implicit_pressure --set solver.pressure_tolerance=-1",
+                    "solver.pressure_tolerance");
+    require_refused(good_case, kShortRun + " --set solver.integrator=implicit_pressure --set solver.dt_max=0",
+                    "solver.dt_max");
+  }
   SECTION("a missing case file") {
     const TemporaryDirectory empty_folder;
     const fs::path missing = empty_folder.path() / "no-such-case.json";

@@ -144,7 +144,7 @@ TEST_CASE("a bulk modulus K <= 0 is refused", "[scene][bad input]") {
   CHECK(refusal(with(minimal_scene(), "/materials/water/K", 0)).path() == "materials.water.K");
   const ks::SceneError negative = refusal(with(minimal_scene(), "/materials/water/K", -1.0));
   CHECK(negative.path() == "materials.water.K");
-  CHECK(negative.expected() == "a number > 0");
+  CHECK(negative.expected() == "a number > 0 or \"incompressible\"");
 }
 
 TEST_CASE("a body outside the domain is refused", "[scene][bad input]") {

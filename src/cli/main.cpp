@@ -309,6 +309,6 @@ int main(int argc, char** argv) {
                                  .resume_from = checkpoint};
     const ks::RunOutcome outcome = ks::run_case(scene, options);
     std::fputs(ks::format_summary(outcome.summary, out_dir).c_str(), stdout);
-    return 0;
+    return outcome.summary["status"] == "failed" ? 1 : 0;  // a solve that failed is not a finding
   });
 }

@@ -40,6 +40,10 @@ const std::vector<std::string> kSeriesColumns = {"step",
                                                  "max_J",
                                                  "max_speed"};
 
+// The implicit integrator's: the flow's CFL number dt max |v| / h and how the step's pressure solve went.
+const std::vector<std::string> kImplicitColumns = {"cfl_flow", "pressure_iterations", "pressure_residual",
+                                                   "pressure_divergence"};
+
 template <int Dim>
 void write_frame(FrameWriter& frames, const Simulation<Dim>& sim) {
   const Particles<Dim>& particles = sim.particles();
@@ -129,6 +133,7 @@ class CaseRun {
   // new ones, as a replay does); its frames go to a file of their own (the first run's stay as they were).
   void open_outputs() {
     std::vector<std::string> columns = kSeriesColumns;
+    if (sim_.model().implicit()) columns.insert(columns.end(), kImplicitColumns.begin(), kImplicitColumns.end());
     if (probes_)
       for (std::string& column : probes_->columns()) columns.push_back(std::move(column));
     const std::filesystem::path series_file = options_.out_dir / "series.csv";
@@ -160,6 +165,11 @@ class CaseRun {
             m.min_J,
             m.max_J,
             m.max_speed};
+    if (const PressureFields<Dim>* pressure = sim_.model().pressure_fields.get()) {
+      const PressureSolveStatus& solve = pressure->status;
+      row_.insert(row_.end(), {sim_.model().flow_cfl, static_cast<double>(solve.iterations), solve.residual,
+                               solve.divergence});
+    }
     if (probes_) probes_->append_values(row_);
     series_->row(row_, hash_hex(sim_.state_hash()));
   }
@@ -187,7 +197,8 @@ class CaseRun {
       kicks_seen_ = probes_->kicks();
       checkpoints_->pin_newest();
     }
-    const bool ending = blew_up || stop_for_kick;
+    const bool failed = !sim_.failure().empty();
+    const bool ending = blew_up || stop_for_kick || failed;
     if (ending || sim_.clock().step % scene_.output.series_interval == 0 || sim_.reached_end_time() ||
         sim_.clock().step == options_.end_step)
       write_series_row();
@@ -198,7 +209,10 @@ class CaseRun {
       write_frame(*frames_, sim_);
       advance_frame_time();
     }
-    if (blew_up) {
+    if (failed) {
+      status_ = "failed";
+      reason_ = fmt::format("at step {}, t = {:.6g} s: {}", sim_.clock().step, sim_.clock().time, sim_.failure());
+    } else if (blew_up) {
       status_ = "blew-up";
       reason_ = fmt::format("{} (particle {}) at step {}, t = {:.6g} s", measures.blow_up_reason,
                             measures.blow_up_particle_id, sim_.clock().step, sim_.clock().time);

@@ -4,6 +4,7 @@
 #include <variant>
 
 #include "engine/materials/bulk_viscosity.h"
+#include "engine/materials/incompressible_fluid.h"
 #include "engine/materials/newtonian_viscosity.h"
 #include "engine/materials/power_law_eos.h"
 #include "engine/materials/tait_eos.h"
@@ -11,9 +12,10 @@
 
 namespace ks {
 
-using AnyEos = std::variant<PowerLawEos, TaitEos>;
+using AnyEos = std::variant<PowerLawEos, TaitEos, IncompressibleFluid>;
 
 inline AnyEos make_eos(const MaterialSpec& spec) {
+  if (spec.incompressible()) return IncompressibleFluid{};
   if (spec.eos == EosKind::tait) return TaitEos(spec.K, spec.C);
   return PowerLawEos(spec.K, spec.gamma);
 }

@@ -3,6 +3,7 @@
 //   P = K (J^-g - 1),   tangent bulk modulus K_t = -J dP/dJ = g K J^-g,
 //   stored energy per reference volume W = K [(J^(1-g) - 1)/(g - 1) + J - 1]  (g = 1: K [J - 1 - ln J]),
 //   so that P = -dW/dJ.  Scene: materials.NAME.{eos: "power", K [Pa], gamma}.
+#include <algorithm>
 #include <cmath>
 
 namespace ks {
@@ -39,6 +40,9 @@ class PowerLawEos {
     if (gamma_ == 1.0) return std::exp(-rho0_g_depth / K_);
     return std::pow(1.0 + (gamma_ - 1.0) * rho0_g_depth / (gamma_ * K_), 1.0 / (1.0 - gamma_));
   }
+  // The inverse of pressure(): J = (P / K + 1)^(-1/g) (g = 1: the same). The law holds no tension beyond
+  // -K (J -> infinity): a lower P is taken at -0.999 K.
+  double J_of_pressure(double P) const { return std::pow(std::max(P / K_, -0.999) + 1.0, -1.0 / gamma_); }
   double K() const { return K_; }
 
  private:

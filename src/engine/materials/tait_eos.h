@@ -3,6 +3,7 @@
 //   P = C K (exp((1 - J)/C) - 1),   K_t = -J dP/dJ = K J exp((1 - J)/C),
 //   W = C K [C (exp((1 - J)/C) - 1) + J - 1]  (P = -dW/dJ),  C = 0.0894 the universal Tait constant.
 //   Scene: materials.NAME.{eos: "tait", K [Pa], C}.
+#include <algorithm>
 #include <cmath>
 
 namespace ks {
@@ -38,6 +39,9 @@ class TaitEos {
     }
     return J;
   }
+  // The inverse of pressure(): J = 1 - C ln(1 + P / (C K)). The law holds no tension beyond -C K: a lower P
+  // is taken at -0.999 C K.
+  double J_of_pressure(double P) const { return 1.0 - C_ * std::log1p(std::max(P / (C_ * K_), -0.999)); }
   double K() const { return K_; }
 
  private:

@@ -28,6 +28,7 @@ constexpr std::array kEosNames{"power", "tait"};
 constexpr std::array kKernelNames{"linear", "gimp", "bspline2", "bspline3"};
 constexpr std::array kTransferNames{"pic", "flip", "blend", "apic", "xpic"};
 constexpr std::array kSchemeNames{"usf", "usl", "musl"};
+constexpr std::array kIntegratorNames{"explicit", "implicit_pressure"};
 constexpr std::array kDeformationNames{"F", "F_exp2", "J"};
 constexpr std::array kStabilizationNames{"none", "cell_J", "pressure_smoothing"};
 constexpr std::array kWaveSpeedNames{"initial_K", "tangent"};
@@ -47,6 +48,9 @@ Names names(TransferKind) {
 }
 Names names(SchemeKind) {
   return kSchemeNames;
+}
+Names names(IntegratorKind) {
+  return kIntegratorNames;
 }
 Names names(DeformationKind) {
   return kDeformationNames;
@@ -176,6 +180,17 @@ struct Vector {
   json encode(const std::vector<double>& value) const { return value; }
 };
 
+// materials.NAME.K: a bulk modulus in Pa, or "incompressible" (infinite, for the implicit integrator).
+struct BulkModulus {
+  std::string expected() const { return kPositive.expected() + " or \"incompressible\""; }
+  double operator()(const json& value, const std::string& path) const {
+    if (value == "incompressible") return std::numeric_limits<double>::infinity();
+    require(value.is_number() && kPositive.contains(value.get<double>()), path, expected(), value);
+    return value.get<double>();
+  }
+  json encode(double value) const { return std::isinf(value) ? json("incompressible") : json(value); }
+};
+
 // solver.dt: "cfl" picks each step from the wave speed, a number fixes the step.
 struct TimeStep {
   std::string expected() const { return "\"cfl\" or " + kPositive.expected(); }
@@ -266,7 +281,7 @@ MaterialSpec read_material(ObjectReader in, const std::string& name) {
   MaterialSpec material{.name = name};
   in.required("density", material.density, kPositive);
   in.optional("eos", material.eos, OneOf<EosKind>{});
-  in.required("K", material.K, kPositive);
+  in.required("K", material.K, BulkModulus{});
   in.optional("gamma", material.gamma, kPositive);
   in.optional("C", material.C, kPositive);
   in.optional("viscosity", material.viscosity, kNonNegative);
@@ -346,6 +361,30 @@ void check_martin_moyce_geometry(const Scene& scene, const std::string& path) {
                   json(column.max).dump()));
 }
 
+// What the implicit pressure integrator runs with (engine/schemes/implicit_pressure.h): the USL scheme,
+// pressures from its own solve (no volumetric stabilisation beside it); an incompressible fluid needs it.
+void check_integrator(const Scene& scene, const std::string& solver_path) {
+  const SolverSpec& solver = scene.solver;
+  const bool implicit = solver.integrator == IntegratorKind::implicit_pressure;
+  for (const MaterialSpec& material : scene.materials)
+    require(implicit || !material.incompressible(), child_path(child_path("materials", material.name), "K"),
+            "a number (an incompressible fluid needs solver.integrator \"implicit_pressure\")", "\"incompressible\"");
+  if (!implicit) return;
+  require(solver.bulk_viscosity == 0.0, child_path(solver_path, "bulk_viscosity"),
+          "0 with solver.integrator \"implicit_pressure\" (it damps sound the implicit step does not resolve)",
+          solver.bulk_viscosity);
+  require(solver.scheme == SchemeKind::usl, child_path(solver_path, "scheme"),
+          "\"usl\" with solver.integrator \"implicit_pressure\"", json(to_string(solver.scheme)));
+  require(solver.stabilization == StabilizationKind::none, child_path(solver_path, "stabilization"),
+          "\"none\" with solver.integrator \"implicit_pressure\" (its pressure comes from its own solve)",
+          json(to_string(solver.stabilization)));
+  if (scene.reference == ReferenceKind::column_oscillation)
+    for (const MaterialSpec& material : scene.materials)
+      require(!material.incompressible(), "reference",
+              "\"column_oscillation\" only for a compressible fluid (an incompressible column has no period)",
+              json("column_oscillation"));
+}
+
 SolverSpec read_solver(ObjectReader in) {
   SolverSpec solver;
   in.optional("kernel", solver.kernel, OneOf<KernelKind>{});
@@ -353,6 +392,10 @@ SolverSpec read_solver(ObjectReader in) {
   in.optional("flip_fraction", solver.flip_fraction, Number{.low = 0, .high = 1});
   in.optional("xpic_order", solver.xpic_order, Integer{1});
   in.optional("scheme", solver.scheme, OneOf<SchemeKind>{});
+  in.optional("integrator", solver.integrator, OneOf<IntegratorKind>{});
+  in.optional("pressure_tolerance", solver.pressure_tolerance, Number{.low = 0, .low_open = true, .high = 1, .high_open = true});
+  in.optional("pressure_max_iterations", solver.pressure_max_iterations, Integer{1});
+  in.optional("dt_max", solver.dt_max, kPositive);
   in.optional("deformation", solver.deformation, OneOf<DeformationKind>{});
   in.optional("stabilization", solver.stabilization, OneOf<StabilizationKind>{});
   in.optional("small_mass_fraction", solver.small_mass_fraction,
@@ -482,6 +525,7 @@ Scene read_scene(json& document, const std::string& default_name) {
   in.optional("reference", scene.reference, OneOf<ReferenceKind>{});
   if (scene.reference == ReferenceKind::martin_moyce)
     check_martin_moyce_geometry(scene, in.path_of("reference"));
+  check_integrator(scene, in.path_of("solver"));
   scene.output = read_output(in.section("output", Presence::optional));
   scene.probes = read_probes(in.section("probes", Presence::optional));
   in.refuse_unknown_keys();
@@ -563,6 +607,9 @@ const char* to_string(TransferKind value) {
   return name_of(value);
 }
 const char* to_string(SchemeKind value) {
+  return name_of(value);
+}
+const char* to_string(IntegratorKind value) {
   return name_of(value);
 }
 const char* to_string(DeformationKind value) {

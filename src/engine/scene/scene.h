@@ -1,6 +1,7 @@
 #pragma once
 // A scene: the validated, fully defaulted description of one run (cases/*.json plus --set overrides).
 // Every algorithm choice lives in `solver`, so a variant is data (docs/architecture.md, "Variants are data").
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -13,6 +14,9 @@ enum class EosKind { power, tait };
 enum class KernelKind { linear, gimp, bspline2, bspline3 };
 enum class TransferKind { pic, flip, blend, apic, xpic };
 enum class SchemeKind { usf, usl, musl };
+// How the step advances the pressure: explicitly from the EOS at the sound speed's time step, or by a
+// pressure solve at the flow's (engine/schemes/implicit_pressure.h).
+enum class IntegratorKind { explicit_step, implicit_pressure };
 enum class DeformationKind { F, F_exp2, J };
 enum class StabilizationKind { none, cell_J, pressure_smoothing };
 enum class WaveSpeedKind { initial_K, tangent };
@@ -27,10 +31,12 @@ struct MaterialSpec {
   std::string name;
   double density = 1000.0;  // reference density rho0, kg/m^3
   EosKind eos = EosKind::power;
-  double K = 0.0;          // low-pressure bulk modulus, Pa
+  double K = 0.0;          // low-pressure bulk modulus, Pa; infinite: incompressible ("incompressible")
   double gamma = 7.0;      // power-law exponent
   double C = 0.0894;       // Tait constant
   double viscosity = 0.0;  // Newtonian dynamic viscosity, Pa s
+
+  bool incompressible() const { return std::isinf(K); }
 };
 
 struct BodySpec {
@@ -47,6 +53,10 @@ struct SolverSpec {
   double flip_fraction = 0.95;  // blend only: v = a FLIP + (1 - a) PIC
   int xpic_order = 2;           // xpic only: m (m = 1 is PIC)
   SchemeKind scheme = SchemeKind::usl;
+  IntegratorKind integrator = IntegratorKind::explicit_step;
+  double pressure_tolerance = 1e-8;   // implicit: the pressure solve's relative residual |r| / |b|
+  int pressure_max_iterations = 2000;  // implicit: conjugate-gradient iterations before the solve fails
+  double dt_max = 1e-3;                // implicit: the largest step, s
   DeformationKind deformation = DeformationKind::J;
   StabilizationKind stabilization = StabilizationKind::none;
   double small_mass_fraction = 0.0;  // nodes lighter than this fraction of rho0 h^d get no acceleration
@@ -55,7 +65,7 @@ struct SolverSpec {
   double cell_J_diffusion = 0.0;     // delta of stages/cell_averaged_j.h (cell_J only); 0 = off
   double bulk_viscosity =
       0.0;  // alpha: artificial bulk viscosity alpha rho c_t h (materials/bulk_viscosity.h)
-  double cfl = 0.2;
+  double cfl = 0.2;  // explicit: on the sound speed (wave_speed); implicit: on the flow speed max |v|
   WaveSpeedKind wave_speed = WaveSpeedKind::tangent;
   std::optional<double> fixed_dt;  // "dt": a number fixes the step; "cfl" picks it from the wave speed
   int sort_interval = 10;          // steps between re-sorts of the particle arrays by cell
@@ -152,6 +162,7 @@ const char* to_string(EosKind);
 const char* to_string(KernelKind);
 const char* to_string(TransferKind);
 const char* to_string(SchemeKind);
+const char* to_string(IntegratorKind);
 const char* to_string(DeformationKind);
 const char* to_string(StabilizationKind);
 const char* to_string(WaveSpeedKind);

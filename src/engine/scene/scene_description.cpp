@@ -16,17 +16,22 @@ std::string with_si_prefix(double value, const char* unit) {
 
 std::string describe_solver(const nlohmann::json& scene) {
   const nlohmann::json& solver = scene["solver"];
-  return fmt::format("{} / {} / {} / deformation {} / stabilization {} / dt {} ({} wave speed)",
-                     solver["kernel"].get<std::string>(), solver["transfer"].get<std::string>(),
-                     solver["scheme"].get<std::string>(), solver["deformation"].get<std::string>(),
-                     solver["stabilization"].get<std::string>(), solver["dt"].dump(),
-                     solver["wave_speed"].get<std::string>());
+  const std::string variant =
+      fmt::format("{} / {} / {} / deformation {} / stabilization {}", solver["kernel"].get<std::string>(),
+                  solver["transfer"].get<std::string>(), solver["scheme"].get<std::string>(),
+                  solver["deformation"].get<std::string>(), solver["stabilization"].get<std::string>());
+  if (solver.value("integrator", "explicit") == "implicit_pressure")
+    return fmt::format("{} / implicit pressure (dt {}, flow CFL {}, dt_max {} s)", variant, solver["dt"].dump(),
+                       solver["cfl"].get<double>(), solver["dt_max"].get<double>());
+  return fmt::format("{} / dt {} ({} wave speed)", variant, solver["dt"].dump(), solver["wave_speed"].get<std::string>());
 }
 
 std::string describe_material(const nlohmann::json& scene) {
   const nlohmann::json& material = scene["materials"].begin().value();
+  const nlohmann::json& K = material["K"];
   return fmt::format("{} EOS, K = {}, viscosity {} Pa s", material["eos"].get<std::string>(),
-                     with_si_prefix(material["K"].get<double>(), "Pa"), material["viscosity"].get<double>());
+                     K.is_number() ? with_si_prefix(K.get<double>(), "Pa") : K.get<std::string>(),
+                     material["viscosity"].get<double>());
 }
 
 }  // namespace ks

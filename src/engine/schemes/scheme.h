@@ -1,5 +1,7 @@
 #pragma once
-// The stage list of the scene's scheme (solver.scheme), built once from the solver's options.
+// The stage list of the scene's integrator and scheme (solver.integrator, solver.scheme), built once from
+// the solver's options.
+#include "engine/schemes/implicit_pressure.h"
 #include "engine/schemes/musl.h"
 #include "engine/schemes/usf.h"
 #include "engine/schemes/usl.h"
@@ -8,6 +10,7 @@ namespace ks {
 
 template <int Dim>
 StageList<Dim> scheme_stages(const Model<Dim>& model) {
+  if (model.implicit()) return implicit_pressure_stages(model);
   switch (model.solver.scheme) {
     case SchemeKind::usf:
       return usf_stages(model);

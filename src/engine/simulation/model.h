@@ -6,11 +6,13 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "engine/executor/particle_bins.h"
 #include "engine/kernels/stencil.h"
 #include "engine/materials/fluid.h"
+#include "engine/pressure/pressure_fields.h"
 #include "engine/scene/scene.h"
 #include "engine/stages/cell_averaged_j.h"
 #include "engine/stages/packing_correction.h"
@@ -44,7 +46,8 @@ struct Model {
   // The step in progress (from the time step stage on), else the last one taken.
   double dt = 0.0;
   bool cut_for_end_time = false;  // dt was cut to land on the end time
-  double effective_cfl = 0.0;     // dt times the tangent signal speed over h
+  double effective_cfl = 0.0;     // dt times the tangent signal speed over h (the acoustic CFL number)
+  double flow_cfl = 0.0;          // dt max |v| / h
   StateMeasures measures;         // of the state the step starts from, until the measures stage
 
   // The step's work: the particles binned by tile (the executor's partition of the work, and the node
@@ -54,6 +57,7 @@ struct Model {
   std::vector<Mat<Dim>> volume_stress;
   bool volume_stress_current = false;
   bool measures_form_stress = false;
+  bool pressure_in_stress = true;  // false for the implicit integrator, whose pressure comes from its solve
 
   // Only when the solver asks for them: the pressures of nodal pressure smoothing, XPIC(m)'s fields for
   // m > 1, the cell-averaged J and the packing correction.
@@ -61,6 +65,14 @@ struct Model {
   std::vector<Vec<Dim>> xpic_particle, xpic_previous, xpic_next;
   std::unique_ptr<CellAveragedJ<Dim>> cell_averaged_J;
   std::unique_ptr<PackingCorrection<Dim>> packing_correction;
+  // The implicit integrator's cell and face fields (engine/pressure/pressure_fields.h).
+  std::unique_ptr<PressureFields<Dim>> pressure_fields;
+
+  // Why the step failed to do what it must (a pressure solve that did not converge), empty when it did
+  // not: the run ends there.
+  std::string failure;
+
+  bool implicit() const { return solver.integrator == IntegratorKind::implicit_pressure; }
 
   double full_cell_mass() const { return material.density * std::pow(grid.h, Dim); }  // rho0 h^d
 };

@@ -31,7 +31,7 @@ class ReferenceStepper {
       throw std::invalid_argument("the reference stepper runs the default variant only");
     grid_ = Grid<2>(scene.cell_size, IVec<2>(std::lround(scene.domain_size[0] / scene.cell_size),
                                              std::lround(scene.domain_size[1] / scene.cell_size)));
-    particles_ = seed_particles<2>(scene, material_, eos_);
+    particles_ = seed_particles<2>(scene, material_, eos_, false);
     particles_.affine.assign(particles_.size(), Mat<2>::Zero());
     particles_.velocity_gradient.assign(particles_.size(), Mat<2>::Zero());
   }

@@ -82,7 +82,7 @@ class Simulation {
   double effective_cfl() const { return model_.effective_cfl; }
   // xxHash3 over every particle array and the clock (engine/state/state_hash.h).
   std::uint64_t state_hash() const;
-  // P(J) of every particle, Pa.
+  // The pressure of every particle, Pa: P(J), or the implicit integrator's from its solve.
   std::vector<double> particle_pressures() const;
   void particle_pressures(std::vector<double>& pressures) const;
   // Write access for tools that set a state up (a test's perturbation); observers only ever get the const
@@ -106,6 +106,8 @@ class Simulation {
   const MaterialSpec& material() const { return model_.material; }
   const AnyEos& eos() const { return model_.eos; }  // the material's, chosen once per run
   MemoryUse memory_use() const;
+  // Why the last step failed (a pressure solve that did not converge); empty when it did not.
+  const std::string& failure() const { return model_.failure; }
 
  private:
   void plan();  // the executor's runs for the observer's points

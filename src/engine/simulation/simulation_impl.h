@@ -68,7 +68,7 @@ Model<Dim>::Model(const Scene& scene)
       domain_size(detail::to_vec<Dim>(scene.domain_size)),
       min_acceleration_mass(scene.solver.small_mass_fraction * material.density *
                             std::pow(scene.cell_size, Dim)),
-      particles(seed_particles<Dim>(scene, material, eos)),
+      particles(seed_particles<Dim>(scene, material, eos, implicit())),
       grid(scene.cell_size, (domain_size / scene.cell_size).array().round().template cast<int>().matrix()),
       bins(grid) {
   const std::size_t n = particles.size();
@@ -85,6 +85,7 @@ Model<Dim>::Model(const Scene& scene)
   // the others take it as the step finds the state, which the measures have just evaluated.
   measures_form_stress =
       solver.scheme != SchemeKind::usf && solver.stabilization != StabilizationKind::pressure_smoothing;
+  pressure_in_stress = !implicit();
   const bool needs_aux = solver.scheme == SchemeKind::musl || solver.transfer == TransferKind::blend ||
                          solver.transfer == TransferKind::xpic;
   if (needs_aux) grid.velocity_aux.assign(grid.node_count(), Vec<Dim>::Zero());
@@ -98,6 +99,7 @@ Model<Dim>::Model(const Scene& scene)
   if (solver.packing_correction > 0.0)
     packing_correction =
         std::make_unique<PackingCorrection<Dim>>(grid, solver.packing_correction, solver.packing_fill_gaps);
+  if (implicit()) pressure_fields = std::make_unique<PressureFields<Dim>>(grid.h, grid.cells, grid.node_count());
   if (solver.transfer == TransferKind::xpic && solver.xpic_order > 1) {
     xpic_particle.resize(n);
     xpic_previous.assign(grid.node_count(), Vec<Dim>::Zero());
@@ -149,6 +151,7 @@ std::string Simulation<Dim>::misfit(const Particles<Dim>& particles) const {
   if (particles.size() != own.size())
     return std::to_string(particles.size()) + " particles where this scene has " + std::to_string(own.size());
   const bool same_arrays = particles.affine.empty() == own.affine.empty() &&
+                           particles.pressure.empty() == own.pressure.empty() &&
                            particles.velocity_gradient.empty() == own.velocity_gradient.empty() &&
                            particles.deformation_gradient.empty() == own.deformation_gradient.empty();
   return same_arrays ? "" : "another set of particle arrays than this scene's solver keeps";
@@ -193,6 +196,17 @@ std::vector<std::string> Simulation<Dim>::conform(Particles<Dim>& particles) con
         [](std::size_t) { return Mat<Dim>::Zero(); });
   match(particles.velocity_gradient, &particles.observed_velocity_gradient, !own.velocity_gradient.empty(),
         "velocity_gradient", "zero", [](std::size_t) { return Mat<Dim>::Zero(); });
+  if (own.pressure.empty() != particles.pressure.empty()) {  // to or from the implicit integrator
+    if (own.pressure.empty()) {
+      particles.pressure.clear();
+      changes.push_back("pressure: dropped");
+    } else {
+      particles.pressure.resize(n);
+      for (std::size_t p = 0; p < n; ++p)
+        particles.pressure[p] = std::visit([&](const auto& eos) { return eos.pressure(particles.J[p]); }, model_.eos);
+      changes.push_back("pressure: added, P(J)");
+    }
+  }
   match(particles.deformation_gradient, &particles.observed_deformation_gradient,
         !own.deformation_gradient.empty(), "deformation_gradient", "J^(1/d) I",
         [&](std::size_t p) { return isotropic_deformation_gradient<Dim>(particles.J[p]); });
@@ -214,6 +228,10 @@ std::vector<double> Simulation<Dim>::particle_pressures() const {
 template <int Dim>
 void Simulation<Dim>::particle_pressures(std::vector<double>& pressures) const {
   const Particles<Dim>& particles = model_.particles;
+  if (!particles.pressure.empty()) {  // the implicit integrator's, from its solve
+    pressures = particles.pressure;
+    return;
+  }
   pressures.resize(particles.size());
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pressures.size());
   std::visit(
@@ -245,7 +263,8 @@ MemoryUse Simulation<Dim>::memory_use() const {
                    bytes_of(grid.velocity) + bytes_of(grid.velocity_new) + bytes_of(grid.velocity_aux) +
                    bytes_of(grid.scalar) + bytes_of(m.xpic_previous) + bytes_of(m.xpic_next) +
                    (m.cell_averaged_J ? m.cell_averaged_J->grid_bytes() : 0) +
-                   (m.packing_correction ? m.packing_correction->grid_bytes() : 0);
+                   (m.packing_correction ? m.packing_correction->grid_bytes() : 0) +
+                   (m.pressure_fields ? m.pressure_fields->bytes() : 0);
   return use;
 }
 

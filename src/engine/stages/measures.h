@@ -13,8 +13,12 @@ namespace ks {
 
 template <int Dim>
 MeasureInputs measure_inputs(const Model<Dim>& model) {
-  return {model.material.density, model.material.viscosity, model.solver.bulk_viscosity * model.grid.h,
-          model.material.K, model.solver.wave_speed == WaveSpeedKind::initial_K};
+  return {.rho0 = model.material.density,
+          .viscosity = model.material.viscosity,
+          .bulk_alpha_h = model.solver.bulk_viscosity * model.grid.h,
+          .K = model.material.K,
+          .initial_K_signal = model.solver.wave_speed == WaveSpeedKind::initial_K,
+          .pressure_in_stress = model.pressure_in_stress};
 }
 
 // The measures of the state as it is, in a region of their own (a run's start, a restored state).

@@ -1,8 +1,9 @@
 #pragma once
-// The explicit step's size (docs/physics.md, "Time step"): fixed (solver.dt), or dt = CFL h / max(c + |v|)
-// with c from the tangent bulk modulus (solver.wave_speed "tangent") or from K ("initial_K"), held under the
-// explicit diffusion limits of the viscosity, rho h^2 / (2 d mu), and of the artificial bulk viscosity,
-// h / (2 d alpha c_t). The last steps are cut to land on the end time.
+// The step's size (docs/physics.md, "Time step"): fixed (solver.dt), or for the explicit integrator
+// dt = CFL h / max(c + |v|) with c from the tangent bulk modulus (solver.wave_speed "tangent") or from K
+// ("initial_K"), held under the explicit diffusion limits of the viscosity, rho h^2 / (2 d mu), and of the
+// artificial bulk viscosity, h / (2 d alpha c_t); for the implicit integrator dt = CFL h / max |v| (the
+// flow's), at most solver.dt_max, and the viscous limit. The last steps are cut to land on the end time.
 #include <algorithm>
 
 #include "engine/simulation/model.h"
@@ -15,6 +16,13 @@ double regular_time_step(const Model<Dim>& model) {
   const SolverSpec& solver = model.solver;
   if (solver.fixed_dt) return *solver.fixed_dt;
   const double h = model.grid.h;
+  if (model.implicit()) {  // the flow's CFL number, under the cap, and the viscous limit
+    double dt = solver.dt_max;
+    if (model.measures.max_speed > 0.0) dt = std::min(dt, solver.cfl * h / model.measures.max_speed);
+    if (model.material.viscosity > 0.0)
+      dt = std::min(dt, model.material.density * h * h / (2.0 * Dim * model.material.viscosity));
+    return dt;
+  }
   const double signal = solver.wave_speed == WaveSpeedKind::tangent
                             ? model.measures.max_signal_speed_tangent
                             : model.measures.max_signal_speed_initial_K;
@@ -44,6 +52,7 @@ void time_step(Model<Dim>& model) {
   model.dt = time_step_for_next(model);
   model.cut_for_end_time = model.dt != regular_time_step(model);
   model.effective_cfl = model.dt * model.measures.max_signal_speed_tangent / model.grid.h;
+  model.flow_cfl = model.dt * model.measures.max_speed / model.grid.h;
 }
 
 }  // namespace ks

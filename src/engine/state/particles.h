@@ -1,7 +1,8 @@
 #pragma once
 // Particles as a structure of arrays. Optional arrays are allocated only when the scene needs them
 // (docs/architecture.md, "Model only what the scene needs"): the affine matrix for APIC, the velocity
-// gradient for viscosity, the deformation gradient when the scheme tracks F rather than J.
+// gradient for viscosity, the deformation gradient when the scheme tracks F rather than J, the pressure
+// for the implicit integrator.
 // The observed arrays are computed only for probes (engine/simulation/stage_observer.h): they never feed back
 // into the motion, so they are not part of the state hash.
 #include <algorithm>
@@ -25,6 +26,7 @@ struct Particles {
   std::vector<Mat<Dim>> affine;                         // APIC C_p = B_p D_p^-1, 1/s
   std::vector<Mat<Dim>> velocity_gradient;              // grad v of the last update, 1/s
   std::vector<Mat<Dim>> deformation_gradient;           // F
+  std::vector<double> pressure;                         // the implicit integrator's solved pressure, Pa
   std::vector<std::uint32_t> id;                        // stable through re-sorting
   std::vector<Mat<Dim>> observed_deformation_gradient;  // F <- (I + dt L) F, when the scheme tracks J
   std::vector<Mat<Dim>> observed_velocity_gradient;     // L, when the scheme does not keep it
@@ -100,6 +102,7 @@ struct Particles {
     f("affine", self.affine, false);
     f("velocity_gradient", self.velocity_gradient, false);
     f("deformation_gradient", self.deformation_gradient, false);
+    f("pressure", self.pressure, false);
     f("id", self.id, false);
     f("observed_deformation_gradient", self.observed_deformation_gradient, true);
     f("observed_velocity_gradient", self.observed_velocity_gradient, true);

@@ -3,6 +3,8 @@
 // spacing in (for ppc 2, the cell quarter points), at rest, with mass rho0 V0. A body started
 // "hydrostatic" takes J from the weight of the column above each particle (its free surface at the box's
 // top) and the current volume spacing^d, so that rho = rho0 / J; a "stress_free" one has J = 1.
+// `with_pressure` also gives each particle its pressure (the implicit integrator's state): P(J), or for
+// an incompressible fluid the column weight rho0 g depth of a hydrostatic body.
 #include <cmath>
 #include <cstdint>
 #include <variant>
@@ -14,7 +16,8 @@
 namespace ks {
 
 template <int Dim>
-Particles<Dim> seed_particles(const Scene& scene, const MaterialSpec& material, const AnyEos& eos) {
+Particles<Dim> seed_particles(const Scene& scene, const MaterialSpec& material, const AnyEos& eos,
+                              bool with_pressure) {
   const auto to_vec = [](const std::vector<double>& values) {
     Vec<Dim> v;
     for (int d = 0; d < Dim; ++d) v[d] = values[d];
@@ -35,11 +38,15 @@ Particles<Dim> seed_particles(const Scene& scene, const MaterialSpec& material, 
         x[d] = lo[d] + (rest % count[d] + 0.5) * spacing;
         rest /= count[d];
       }
-      double J = 1.0;
+      double J = 1.0, pressure = 0.0;
       if (body.initial_state == InitialState::hydrostatic) {
-        const double depth = hi[Dim - 1] - x[Dim - 1];
-        J = std::visit([&](const auto& law) { return law.hydrostatic_J(material.density * g * depth); }, eos);
+        const double column_weight = material.density * g * (hi[Dim - 1] - x[Dim - 1]);
+        J = std::visit([&](const auto& law) { return law.hydrostatic_J(column_weight); }, eos);
+        pressure = material.incompressible()
+                       ? column_weight
+                       : std::visit([&](const auto& law) { return law.pressure(J); }, eos);
       }
+      if (with_pressure) particles.pressure.push_back(pressure);
       const double volume0 = std::pow(spacing, Dim) / J;
       particles.position.push_back(x);
       particles.velocity.push_back(Vec<Dim>::Zero());

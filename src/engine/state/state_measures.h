@@ -43,6 +43,7 @@ struct MeasureInputs {
   double bulk_alpha_h;  // alpha h of the artificial bulk viscosity, 0 = off
   double K;
   bool initial_K_signal;  // whether the dt rule needs the old sqrt(K / rho) signal speed
+  bool pressure_in_stress = true;  // whether V sigma takes the EOS's pressure (not for the implicit integrator)
 };
 
 // The measures of the particles in one parallel pass over fixed chunks of them, in three parts so that the
@@ -112,7 +113,7 @@ class MeasurePass {
             s.dissipation += J * V0 * bulk_viscous_dissipation_rate(particles.velocity_gradient[p], mu_b);
         }
         if (volume_stress)
-          (*volume_stress)[p] = fluid_volume_stress<Dim>(eos_point.pressure, J, V0,
+          (*volume_stress)[p] = fluid_volume_stress<Dim>(in.pressure_in_stress ? eos_point.pressure : 0.0, J, V0,
                                                          has_L ? &particles.velocity_gradient[p] : nullptr,
                                                          viscous ? in.viscosity : 0.0, mu_b);
         if (viscous)
