@@ -292,3 +292,32 @@ TEST_CASE("the implicit integrator's stage list reads as its algorithm", "[impli
                                  "J_from_pressure", "[after_g2p]", "advance_clock", "clear_grid", "measures",
                                  "[end_of_step]"});
 }
+
+TEST_CASE("a state switches integrator both ways, its pressure taken from the EOS or dropped", "[implicit]") {
+  SingleThread one;
+  ks::Simulation<2> explicit_run(ks::load_scene(case_path("dam_break"), {"materials.water.K=1.5e6"}));
+  while (explicit_run.clock().time < 0.05) explicit_run.step();
+  const ks::Scene implicit_scene = ks::load_scene(case_path("dam_break"), {implicit, "materials.water.K=1.5e6"});
+  ks::Simulation<2> implicit_run(implicit_scene);
+  ks::Particles<2> state = explicit_run.particles();
+  CHECK_FALSE(implicit_run.misfit(state).empty());  // no pressure array yet
+  const std::vector<std::string> changes = implicit_run.conform(state);
+  CHECK(std::find(changes.begin(), changes.end(), "pressure: added, P(J)") != changes.end());
+  const std::vector<double> eos_pressure = explicit_run.particle_pressures();
+  REQUIRE(state.pressure.size() == eos_pressure.size());
+  for (std::size_t p = 0; p < state.pressure.size(); p += 97) CHECK(state.pressure[p] == eos_pressure[p]);
+  implicit_run.restore(std::move(state), explicit_run.clock(), explicit_run.dissipated_energy(),
+                       explicit_run.resorts());
+  for (int s = 0; s < 50; ++s) {
+    implicit_run.step();
+    REQUIRE(implicit_run.failure().empty());
+  }
+  CHECK(implicit_run.measures().max_speed < 3.0);  // still the slump, no kick from the switch
+
+  ks::Particles<2> back = implicit_run.particles();
+  ks::Simulation<2> explicit_again(ks::load_scene(case_path("dam_break"), {"materials.water.K=1.5e6"}));
+  const std::vector<std::string> dropped = explicit_again.conform(back);
+  CHECK(std::find(dropped.begin(), dropped.end(), "pressure: dropped") != dropped.end());
+  CHECK(back.pressure.empty());
+  CHECK(explicit_again.misfit(back).empty());
+}
