@@ -5,3 +5,7 @@ target_compile_definitions(kickscope_bench PRIVATE KICKSCOPE_SOURCE_DIR="${PROJE
 add_executable(kickscope_probe_bench probe_cost.cpp)
 target_link_libraries(kickscope_probe_bench PRIVATE kickscope_run)
 target_compile_definitions(kickscope_probe_bench PRIVATE KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(kickscope_stage_bench stage_times.cpp)
+target_link_libraries(kickscope_stage_bench PRIVATE kickscope_engine)
+target_compile_definitions(kickscope_stage_bench PRIVATE KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
