@@ -321,3 +321,16 @@ TEST_CASE("a state switches integrator both ways, its pressure taken from the EO
   CHECK(back.pressure.empty());
   CHECK(explicit_again.misfit(back).empty());
 }
+
+TEST_CASE("the implicit integrator is bit-identical on 1 and 2 threads with every transfer and kernel",
+          "[implicit][determinism]") {
+  const std::string variant =
+      GENERATE(as<std::string>{}, "solver.transfer=pic", "solver.transfer=flip", "solver.transfer=blend",
+               "solver.transfer=xpic", "solver.kernel=gimp", "solver.kernel=bspline3", "solver.deformation=F");
+  const ks::Scene scene =
+      ks::load_scene(case_path("dam_break"), {implicit, variant, "end_time=0.1", "output.frame_interval=0"});
+  const std::vector<std::uint64_t> one = hashes(scene, 1);
+  INFO(variant << ": " << one.size() - 1 << " steps");
+  REQUIRE(one.size() > 90);
+  CHECK(one == hashes(scene, 2));
+}
