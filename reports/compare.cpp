@@ -599,11 +599,12 @@ Json write_report(const std::vector<std::filesystem::path>& run_dirs, const std:
                   const ReportOptions& options) {
   const std::vector<RunFolder> runs = load_run_folders(run_dirs);
   Json report = build_report(runs, options, out_dir);
-  // Pictures `kickscope render` made of a run, linked from the tables.
+  // Pictures `kickscope render` made of a run, linked from the tables. The link is resolved lexically:
+  // out_dir need not exist yet, and "OUT/../run" does not resolve through a missing OUT.
   for (Json& run : report["runs"]) {
     for (const auto& [label, file] : kRunPictures) {
       const std::string link = run["dir"].get<std::string>() + "/" + file;
-      if (std::filesystem::exists(out_dir / link)) run["pictures"][label] = link;
+      if (std::filesystem::exists((out_dir / link).lexically_normal())) run["pictures"][label] = link;
     }
   }
   if (options.plots) report["plots"] = {{"speed_error", "speed_error.png"}};

@@ -114,6 +114,9 @@ TEST_CASE("a report of tiny real runs names each variant, the survivors, the kic
   CHECK(md.find("| big_dt | solver.dt=0.002 | blew-up | no | 0.008 | t = 0.008 s (step 4) |") !=
         std::string::npos);
   CHECK(json::parse(read_text(sweep / "report.json")) == report);
+  // Into a folder that does not exist yet, the links ("../runs/...") are found all the same.
+  const json fresh = ks::write_report({sweep}, sweep / "fresh", {"", false});
+  CHECK(fresh["runs"][1]["pictures"]["animation"] == "../runs/big_dt/render/run.gif");
   fs::remove_all(sweep);
 }
 
