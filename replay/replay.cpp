@@ -210,10 +210,12 @@ nlohmann::json trace_report(const ReplayRequest& request, const Plan& plan,
                {"event", plan.event.is_object() ? plan.event["message"].get<std::string>() : "a window"},
                {"what_if", nlohmann::json(request.overrides).dump()},
                {"scene", plan.scene.resolved.dump()}});
+  write_trace_xdmf(plan.out / "trace.h5", tracer.trace());
   const TraceBounds bounds = trace_bounds(plan.scene);
   const nlohmann::json findings = tracer.findings(bounds);
   const std::vector<std::int64_t>& steps = tracer.trace().steps;
   return {{"file", "trace.h5"},
+          {"xdmf", "trace.xdmf"},
           {"steps", steps.empty() ? nlohmann::json(nullptr) : nlohmann::json{steps.front(), steps.back()}},
           {"particles", tracer.trace().particle_ids.size()},
           {"nodes", tracer.trace().node_positions.size() / Dim},

@@ -69,6 +69,14 @@ struct Trace {
 // the root attributes; throws IoError.
 void write_trace(const std::filesystem::path& file, const Trace& trace, const nlohmann::json& context);
 
+// Writes FILE.xdmf beside the trace.h5 FILE that write_trace wrote for `trace`: a temporal collection with
+// one member per stage of every traced step, each a spatial collection of two point sets, "particles" (the
+// traced particles and their fields at that stage) and "nodes" (the box's nodes and every grid field
+// recorded in that step). A stage's time is the step's start plus dt times 1/4, 2/4, 3/4, 1 for
+// after_p2g, after_grid_update, after_g2p and end_of_step, so that ParaView plays the stages in order.
+// Throws IoError.
+void write_trace_xdmf(const std::filesystem::path& file, const Trace& trace);
+
 // Where to look: a box in metres (a point is a box too), grown by margin_cells on every side, and
 // particles to follow wherever they are.
 struct TraceRegion {

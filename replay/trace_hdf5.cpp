@@ -3,6 +3,8 @@
 #include <H5Cpp.h>
 #include <fmt/format.h>
 
+#include <numeric>
+
 #include "io/hdf5_attributes.h"
 #include "io/io_error.h"
 #include "replay/trace.h"
@@ -94,6 +96,14 @@ void write_stages(H5::Group& kind, const std::vector<TraceStage>& stages, std::s
   }
 }
 
+// 0..count-1: the polyvertex of trace.xdmf, one vertex an item.
+void write_vertices(H5::Group& group, std::size_t count) {
+  std::vector<std::uint32_t> vertices(count);
+  std::iota(vertices.begin(), vertices.end(), std::uint32_t{0});
+  write_dataset(group, "vertex", H5::PredType::NATIVE_UINT32, {count}, vertices, "1",
+                "0..count-1, the vertices of the items' polyvertex in trace.xdmf");
+}
+
 }  // namespace
 
 void write_trace(const std::filesystem::path& file, const Trace& trace, const nlohmann::json& context) {
@@ -129,6 +139,7 @@ void write_trace(const std::filesystem::path& file, const Trace& trace, const nl
     write_dataset(particles, "id", H5::PredType::NATIVE_UINT32, {P}, trace.particle_ids, "1",
                   "the traced particles' ids, followed through re-sorts");
     write_stages(particles, trace.particles, steps, P);
+    write_vertices(particles, P);
 
     H5::Group nodes = create_group(root, "nodes");
     write_dataset(nodes, "index", H5::PredType::NATIVE_INT32, {N, dim},
@@ -136,6 +147,7 @@ void write_trace(const std::filesystem::path& file, const Trace& trace, const nl
                   "physical node indices, x fastest");
     write_dataset(nodes, "position", H5::PredType::NATIVE_DOUBLE, {N, dim}, trace.node_positions, "m", "x_i");
     write_stages(nodes, trace.nodes, steps, N);
+    write_vertices(nodes, N);
     h5.close();
   } catch (const H5::Exception& error) {
     throw IoError(fmt::format("{}: cannot write the trace: {}", file.string(), error.getDetailMsg()));

@@ -39,3 +39,10 @@ catch_discover_tests(kickscope_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=pas
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME "the layers include only the layers below them"
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})
+# The checks beside the Catch2 tests, each a script over the real binary (exit 77: skipped, with the reason
+# in its output, where the viewer it needs is missing): ParaView's readers on the XDMF files.
+add_test(NAME "ParaView reads frames.xdmf, a checkpoint's and the trace's XDMF as their HDF5 files hold"
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/paraview/run.sh $<TARGET_FILE:kickscope>
+                 ${CMAKE_CURRENT_BINARY_DIR}/paraview-check)
+set_tests_properties("ParaView reads frames.xdmf, a checkpoint's and the trace's XDMF as their HDF5 files hold"
+                     PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "OMP_WAIT_POLICY=passive")

@@ -16,6 +16,7 @@
 #include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
+#include "io/checkpoint_xdmf.h"
 #include "io/io_error.h"
 #include "run/run_case.h"
 #include "support.h"
@@ -126,6 +127,12 @@ TEST_CASE("a run keeps a ring of checkpoints, the newest ones", "[checkpoint]") 
   CHECK(files.back().filename() == ks::checkpoint_name(newest));
   CHECK(files.front().filename() == ks::checkpoint_name(newest - 80));
   CHECK(ks::read_checkpoint<2>(files.back()).clock.step == newest);
+  // Each kept checkpoint has its XDMF index, and the ring removed the others' with them.
+  std::size_t indexes = 0;
+  for (const auto& entry : fs::directory_iterator(folder.path / "checkpoints"))
+    indexes += entry.path().extension() == ".xdmf";
+  CHECK(indexes == files.size());
+  for (const fs::path& file : files) CHECK(fs::exists(ks::checkpoint_xdmf_path(file)));
 }
 
 namespace {

@@ -56,6 +56,14 @@ TEST_CASE(
   REQUIRE(trace["first_out_of_bounds"].is_object());
   CHECK(trace["first_out_of_bounds"]["step"].get<long>() <= onset);
   CHECK(trace["peaks"].contains("node_acceleration"));
+  // trace.xdmf: one spatial collection (particles and nodes) per stage of every traced step.
+  CHECK(trace["xdmf"] == "trace.xdmf");
+  const std::string xdmf = ks_test::read_text(folder / "trace.xdmf");
+  std::size_t members = 0;
+  for (std::size_t at = xdmf.find("CollectionType=\"Spatial\""); at != std::string::npos;
+       at = xdmf.find("CollectionType=\"Spatial\"", at + 1))
+    ++members;
+  CHECK(members == 4 * (trace["steps"][1].get<std::size_t>() - trace["steps"][0].get<std::size_t>() + 1));
 
   // The same window replayed again gives the same files, byte for byte (nothing in them is a timestamp).
   auto text = [](const fs::path& file) {
@@ -63,12 +71,14 @@ TEST_CASE(
     return std::string(std::istreambuf_iterator<char>(in), {});
   };
   const std::string series = text(folder / "series.csv"), events = text(folder / "events.jsonl"),
-                    written = text(folder / "replay.json"), traced = text(folder / "trace.h5");
+                    written = text(folder / "replay.json"), traced = text(folder / "trace.h5"),
+                    index = text(folder / "trace.xdmf");
   ks::replay(request);
   CHECK(text(folder / "series.csv") == series);
   CHECK(text(folder / "events.jsonl") == events);
   CHECK(text(folder / "replay.json") == written);
   CHECK(text(folder / "trace.h5") == traced);
+  CHECK(text(folder / "trace.xdmf") == index);
 
   // What if the step had been the CFL one from the same state on?
   ks::ReplayRequest what_if = request;

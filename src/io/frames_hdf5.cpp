@@ -4,15 +4,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <fstream>
-#include <iterator>
 #include <numeric>
 #include <stdexcept>
 #include <string_view>
-#include <system_error>
 
 #include "io/hdf5_attributes.h"
 #include "io/io_error.h"
+#include "io/xdmf.h"
 
 namespace ks {
 namespace {
@@ -28,25 +26,8 @@ void write_dataset(H5::Group& group, const std::string& name, const H5::PredType
   if (count > 0) dataset.write(data, type);  // an empty frame has no buffer to write
 }
 
-// The XDMF attribute type ParaView needs to interpret a field with this many components.
-std::string_view attribute_type(int components, int dimension) {
-  if (components == 1) return "Scalar";
-  if (components == dimension) return "Vector";
-  return "Matrix";
-}
-
-// A DataItem pointing at a dataset of the frames' HDF5 file.
-std::string hdf_data_item(std::string_view h5_name, std::string_view dataset, std::size_t count,
-                          int components, std::string_view number_type, int precision) {
-  const std::string dims =
-      components == 1 ? fmt::format("{}", count) : fmt::format("{} {}", count, components);
-  return fmt::format(
-      R"(<DataItem Dimensions="{}" NumberType="{}" Precision="{}" Format="HDF">{}:{}</DataItem>)", dims,
-      number_type, precision, h5_name, dataset);
-}
-
-// Vertex i of the polyvertex is particle i. Without this list the XDMF3 readers of ParaView build no cells
-// and draw nothing; frames with the same particle count share one list.
+// Vertex i of the polyvertex is particle i (xdmf::point_grid); frames with the same particle count share one
+// list.
 std::string connectivity_dataset(H5::H5File& file, std::size_t count) {
   std::string name = fmt::format("/connectivity/{}", count);
   if (!file.nameExists(name)) {
@@ -111,61 +92,25 @@ void FrameWriter::write(std::int64_t step, double time, std::size_t count, const
 
 void FrameWriter::append_xdmf_grid(const std::string& frame, double time, std::size_t count,
                                    const std::string& connectivity, const std::vector<FrameField>& fields) {
-  const std::string group = "/frames/" + frame + "/";
-  auto out = std::back_inserter(xdmf_grids_);
-  fmt::format_to(
-      out, R"(      <Grid Name="step_{0}" GridType="Uniform">
-        <Time Value="{1}"/>
-        <Topology TopologyType="Polyvertex" NumberOfElements="{2}" NodesPerElement="1">
-          {3}
-        </Topology>
-        <Geometry GeometryType="{4}">
-          {5}
-        </Geometry>
-        <Attribute Name="id" AttributeType="Scalar" Center="Node">
-          {6}
-        </Attribute>
-)",
-      frame, time, count, hdf_data_item(h5_path_.filename().string(), connectivity, count, 1, "UInt", 4),
-      dimension_ == 2 ? "XY" : "XYZ",
-      hdf_data_item(h5_path_.filename().string(), group + "position", count, dimension_, "Float", 8),
-      hdf_data_item(h5_path_.filename().string(), group + "id", count, 1, "UInt", 4));
-  for (const FrameField& field : fields) {
-    fmt::format_to(
-        out, R"(        <Attribute Name="{}" AttributeType="{}" Center="Node">
-          {}
-        </Attribute>
-)",
-        field.name, attribute_type(field.components, dimension_),
-        hdf_data_item(h5_path_.filename().string(), group + field.name, count, field.components, "Float", 8));
-  }
-  fmt::format_to(out, "      </Grid>\n");
+  const std::string file = h5_path_.filename().string(), group = "/frames/" + frame + "/";
+  std::string attributes = xdmf::attribute(
+      "id", {.file = file, .dataset = group + "id", .count = count, .integer = true, .is_unsigned = true},
+      dimension_);
+  for (const FrameField& field : fields)
+    attributes += xdmf::attribute(
+        field.name,
+        {.file = file, .dataset = group + field.name, .count = count, .components = field.components},
+        dimension_);
+  xdmf_grids_ += xdmf::point_grid(
+      "step_" + frame, xdmf::time_tag(time),
+      {.file = file, .dataset = group + "position", .count = count, .components = dimension_},
+      xdmf::data_item(
+          {.file = file, .dataset = connectivity, .count = count, .integer = true, .is_unsigned = true}),
+      dimension_, attributes);
 }
 
-// Written to a temporary file and renamed over the old index, so a reader never sees a partial document.
 void FrameWriter::write_xdmf() const {
-  std::filesystem::path tmp_path = xdmf_path_;
-  tmp_path += ".tmp";
-  {
-    std::ofstream out(tmp_path, std::ios::trunc);
-    out << R"(<?xml version="1.0" ?>
-<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>
-<Xdmf Version="3.0">
-  <Domain>
-    <Grid Name="frames" GridType="Collection" CollectionType="Temporal">
-)" << xdmf_grids_
-        << R"(    </Grid>
-  </Domain>
-</Xdmf>
-)";
-    out.close();
-    if (!out) throw IoError(fmt::format("{}: cannot write frame index", tmp_path.string()));
-  }
-  std::error_code error;
-  std::filesystem::rename(tmp_path, xdmf_path_, error);
-  if (error) {
-    throw IoError(fmt::format("{}: cannot replace frame index: {}", xdmf_path_.string(), error.message()));
-  }
+  xdmf::write_document(xdmf_path_, xdmf::temporal_document("frames", xdmf_grids_));
 }
 
 FrameReader::FrameReader(const std::filesystem::path& h5_file) : path_(h5_file) {

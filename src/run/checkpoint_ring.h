@@ -1,7 +1,7 @@
 #pragma once
-// The rolling checkpoints of a run: one every output.checkpoint_interval steps in DIR/checkpoints/, the
-// newest output.checkpoints_kept of them kept, and those a kick pinned (the two newest when it was found)
-// kept besides, for its replay.
+// The rolling checkpoints of a run: one every output.checkpoint_interval steps in DIR/checkpoints/, each
+// with its XDMF index for ParaView, the newest output.checkpoints_kept of them kept, and those a kick
+// pinned (the two newest when it was found) kept besides, for its replay.
 #include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -10,6 +10,7 @@
 #include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
+#include "io/checkpoint_xdmf.h"
 #include "probes/probe_set.h"
 
 namespace ks {
@@ -37,11 +38,14 @@ class CheckpointRing {
         scene,           KICKSCOPE_VERSION, probes ? probes->save() : ObserverMemory{}};
     const std::filesystem::path file = dir_ / checkpoint_name(sim.clock().step);
     write_checkpoint(file, checkpoint);
+    write_checkpoint_xdmf(file, checkpoint);
     if (std::find(ring_.begin(), ring_.end(), file) == ring_.end()) ring_.push_back(file);
     ++written_;
     while (static_cast<int>(ring_.size()) > kept_) {
-      if (std::find(pinned_.begin(), pinned_.end(), ring_.front()) == pinned_.end())
+      if (std::find(pinned_.begin(), pinned_.end(), ring_.front()) == pinned_.end()) {
         std::filesystem::remove(ring_.front());
+        std::filesystem::remove(checkpoint_xdmf_path(ring_.front()));
+      }
       ring_.erase(ring_.begin());
     }
   }
