@@ -10,6 +10,7 @@
 #include "engine/core/errors.h"
 #include "engine/scene/scene.h"
 #include "io/summary.h"
+#include "log/log.h"
 #include "sweep/run_process.h"
 #include "sweep/sweep_matrix.h"
 
@@ -208,9 +209,9 @@ int run_check(const std::vector<Expectation>& all, const CheckOptions& options) 
     std::printf("\n");
     for (const json& v : verdicts)
       if (v["pass"] != true)
-        std::fprintf(stderr, "kickscope check: REGRESSION %s: %s is %s, expected %s (%s)\n", e.name.c_str(),
-                     v["what"].get<std::string>().c_str(), text_of(v["found"]).c_str(),
-                     text_of(v["expected"]).c_str(), e.file.string().c_str());
+        logger().error("check: REGRESSION {}: {} is {}, expected {} ({})", e.name,
+                       v["what"].get<std::string>(), text_of(v["found"]), text_of(v["expected"]),
+                       e.file.string());
     results.push_back({{"name", e.name},
                        {"file", e.file.string()},
                        {"tier", e.tier},

@@ -1,6 +1,7 @@
 #include "replay/replay.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <fstream>
 #include <map>
@@ -10,6 +11,7 @@
 #include "io/checkpoint_hdf5.h"
 #include "io/io_error.h"
 #include "io/summary.h"
+#include "log/log.h"
 #include "probes/probe.h"
 #include "replay/stage_hashes.h"
 #include "replay/trace.h"
@@ -252,11 +254,16 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
                      .resume_from = plan.checkpoint,
                      .continue_outputs = false,
                      .end_step = plan.to,
-                     .conform_arrays = what_if};
+                     .conform_arrays = what_if,
+                     .log_file = ""};
 
   const TraceRegion region = trace_region<Dim>(request, plan);
   const std::int64_t anchor = plan.event.is_object() ? plan.event["step"].get<std::int64_t>() : plan.to;
   const bool tracing = request.trace_steps > 0 && static_cast<int>(region.min.size()) == Dim;
+  if (tracing)
+    logger().debug("trace from step {} of the region [{}] to [{}] grown by {} cell(s)",
+                   std::max(start + 1, anchor - request.trace_steps), fmt::join(region.min, ", "),
+                   fmt::join(region.max, ", "), request.margin_cells);
   TraceRecorder<Dim> tracer(region, request.margin_cells, std::max(start + 1, anchor - request.trace_steps),
                             plan.to);
   StageHashRecorder<Dim> stage_hashes;
@@ -269,8 +276,13 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
   const Series original = read_series(request.run_dir / "series.csv");
   const Series replayed = read_series(plan.out / "series.csv");
   nlohmann::json hashes = hash_check(original, replayed);
-  if (!hashes["first_mismatch"].is_null() && !what_if)
+  if (!hashes["first_mismatch"].is_null() && !what_if) {
     explain_mismatch<Dim>(request, plan, options, stage_hashes.hashes(), hashes["first_mismatch"]);
+    warn("replay.hash_mismatch", "the state hash first differs from the run's at step {}: {}",
+         hashes["first_mismatch"]["step"].get<long long>(),
+         hashes["first_mismatch"]["finding"].get<std::string>());
+  }
+  logger().info("hash check: {} steps compared with the run", hashes["steps_compared"].get<long long>());
 
   nlohmann::json report = {
       {"run", request.run_dir.string()},
@@ -297,7 +309,6 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
     report["trace"] = {{"skipped", request.trace_steps <= 0 ? "--trace-steps 0"
                                                             : "the event names no region: give --region"}};
   }
-  write_json_file(plan.out / "replay.json", report);
   return report;
 }
 
@@ -334,7 +345,20 @@ nlohmann::json replay(const ReplayRequest& request) {
                                   2 * plan.scene.dimension, request.region.size()));
   plan.out = request.run_dir / plan.name;
   std::filesystem::remove_all(plan.out);
-  return plan.scene.dimension == 3 ? replay_window<3>(request, plan) : replay_window<2>(request, plan);
+  std::filesystem::create_directories(plan.out);
+  const LogFile log(plan.out / "replay.log");
+  const WarningCount warnings;
+  logger().info("replay of {} ({}) from {}, steps {}..{}{}, into {}", request.run_dir.string(),
+                plan.event.is_object() ? plan.event["message"].get<std::string>() : "a window",
+                plan.checkpoint.filename().string(), checkpoint_step(plan.checkpoint), plan.to,
+                request.overrides.empty() ? "" : " (what-if)", plan.out.string());
+  for (const std::string& why : plan.skipped) warn("checkpoint.skipped", "skipped {}", why);
+  nlohmann::json report =
+      plan.scene.dimension == 3 ? replay_window<3>(request, plan) : replay_window<2>(request, plan);
+  report["warnings"] = {{"total", warnings.total()}, {"by_kind", warnings.by_kind()}};
+  report["outputs"]["log"] = "replay.log";
+  write_json_file(plan.out / "replay.json", report);
+  return report;
 }
 
 }  // namespace ks

@@ -4,7 +4,7 @@ set -euo pipefail
 # cairo, giflib and the DejaVu font draw the frames of `kickscope render`; matplotlib draws the plots.
 # The test suite opens the XDMF files in ParaView (python3-paraview's pvpython, with python3-h5py for the
 # HDF5 side).
-packages=(g++ cmake make pkg-config libeigen3-dev libhdf5-dev libfmt-dev nlohmann-json3-dev
+packages=(g++ cmake make pkg-config libeigen3-dev libhdf5-dev libfmt-dev libspdlog-dev nlohmann-json3-dev
           catch2 libcli11-dev libxxhash-dev libopenmpi-dev openmpi-bin libcairo2-dev libgif-dev
           fonts-dejavu-core python3-matplotlib python3-paraview python3-h5py)
 missing=()

@@ -1,8 +1,11 @@
 #pragma once
-// A sweep's one-line progress on stderr, redrawn at most twice a second, for terminals only.
+// A sweep's one-line progress on stderr, redrawn at most twice a second, for terminals only. A log line
+// clears it first (log/log.h).
 #include <chrono>
 #include <cstdio>
 #include <string>
+
+#include "log/log.h"
 
 namespace ks {
 
@@ -14,9 +17,12 @@ class SweepProgressLine {
     if (!enabled_ || (!now && clock - last_ < std::chrono::milliseconds(500))) return;
     last_ = clock;
     std::fprintf(stderr, "\r\033[K%s", text.c_str());
+    set_progress_line_shown(true);
   }
   void finish() {
-    if (enabled_) std::fprintf(stderr, "\r\033[K");
+    if (!enabled_) return;
+    std::fprintf(stderr, "\r\033[K");
+    set_progress_line_shown(false);
   }
 
  private:

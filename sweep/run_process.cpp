@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "io/io_error.h"
+#include "log/log.h"
 
 namespace ks {
 
@@ -31,7 +32,9 @@ RunProcess::RunProcess(const SweepMatrix& matrix, const SweepRun& run, const std
                                    "--out",
                                    run_dir.string(),
                                    "--threads",
-                                   std::to_string(threads)};
+                                   std::to_string(threads),
+                                   "--log-level",
+                                   log_level_name(logging_settings().level)};
   for (const std::string& assignment : run.overrides) args.insert(args.end(), {"--set", assignment});
   std::vector<char*> argv;
   for (std::string& arg : args) argv.push_back(arg.data());

@@ -1,5 +1,6 @@
 #include <cstdio>
 
+#include "log/log.h"
 #include "reports/compare.h"
 #include "reports/python_plots.h"
 #include "sweep/sweep.h"
@@ -14,7 +15,7 @@ int finish_sweep(SweepIndex& index, const SweepOptions& options) {
       write_report({options.out_dir}, options.out_dir, {});
       std::printf("report: %s/report.json, report.md\n", options.out_dir.string().c_str());
     } catch (const PlotError& error) {  // the tables are written before the plot: keep them
-      std::fprintf(stderr, "kickscope sweep: the report's plot failed: %s\n", error.what());
+      warn("sweep.plot_failed", "sweep: the report's plot failed: {}", error.what());
     }
   }
   std::fputs(index.closing_line().c_str(), stdout);

@@ -7,6 +7,7 @@
 
 #include "io/io_error.h"
 #include "io/summary.h"
+#include "log/log.h"
 
 namespace ks {
 namespace {
@@ -86,6 +87,7 @@ std::filesystem::path SweepIndex::run_dir(std::size_t run) const {
 
 void SweepIndex::started(std::size_t run) {
   runs_[run]["status"] = "running";
+  logger().debug("sweep: run {} started ({}/console.log)", matrix_.runs[run].name, run_dir(run).string());
 }
 
 void SweepIndex::finished(std::size_t run, const RunProcessOutcome& outcome) {
@@ -102,6 +104,14 @@ void SweepIndex::finished(std::size_t run, const RunProcessOutcome& outcome) {
   entry["wall_seconds"] = outcome.wall_seconds;
   run_seconds_ += outcome.wall_seconds;
   ++runs_finished_;
+  if (status.empty())
+    warn("sweep.run_failed", "sweep: run {} failed ({}; see {}/console.log)", matrix_.runs[run].name,
+         outcome.signal ? fmt::format("signal {}", outcome.signal)
+                        : fmt::format("exit code {}", outcome.exit_code),
+         run_dir(run).string());
+  else
+    logger().debug("sweep: run {} finished: {} in {:.1f} s", matrix_.runs[run].name, status,
+                   outcome.wall_seconds);
 }
 
 std::size_t SweepIndex::count(const std::string& status) const {

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "io/io_error.h"
+#include "log/log.h"
 #include "sweep/progress_line.h"
 #include "sweep/run_process.h"
 #include "sweep/sweep.h"
@@ -69,7 +70,7 @@ void work(const SweepMatrix& matrix, const SweepOptions& options) {
     try {
       outcome = RunProcess(matrix, matrix.runs[run], run_dir, options.threads).wait();
     } catch (const IoError& error) {
-      std::fprintf(stderr, "kickscope sweep: run %s: %s\n", matrix.runs[run].name.c_str(), error.what());
+      logger().error("sweep: run {}: {}", matrix.runs[run].name, error.what());
       outcome.exit_code = 1;  // the run could not start: a failure rank 0 records like any other
     }
     report = {static_cast<double>(run), static_cast<double>(outcome.exit_code),
@@ -92,7 +93,7 @@ int run_sweep_mpi(const SweepMatrix& matrix, const SweepOptions& options) {
       code = coordinate(matrix, options, ranks);
     } catch (const std::exception& error) {
       // Without rank 0 the workers would wait for ever: end the whole job.
-      std::fprintf(stderr, "kickscope sweep: error: %s\n", error.what());
+      logger().error("sweep: {}", error.what());
       MPI_Abort(MPI_COMM_WORLD, 1);
     }
   } else {

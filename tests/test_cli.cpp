@@ -3,15 +3,18 @@
 #include <stdlib.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "support.h"
 
@@ -230,4 +233,92 @@ TEST_CASE("a replay the run cannot serve as asked is bad input: exit 2, the requ
   CHECK(replay("--from 100 --to 120 --region 0,0,0.1") == 2);
   CHECK(read_text(log).find("--region") != std::string::npos);
   CHECK(replay("--from 100 --to 120") == 0);  // the ring keeps checkpoints 90..130
+}
+
+namespace {
+
+// The log lines of a text (console or log file) without their time stamps, in order: "[level] message".
+std::vector<std::string> log_lines(const std::string& text, const std::regex& stamp) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  std::smatch match;
+  for (std::string line; std::getline(in, line);)
+    if (std::regex_match(line, match, stamp)) lines.push_back(match[1]);
+  return lines;
+}
+const std::regex kConsoleStamp(R"(\[\d\d:\d\d:\d\d\.\d{3}\] (\[[a-z]+\] .*))");
+const std::regex kFileStamp(R"(\[\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d{3}\] (\[[a-z]+\] .*))");
+
+}  // namespace
+
+TEST_CASE(
+    "the option --log-level debug shows the run's setup, and run.log keeps the same lines with their date",
+    "[cli][log]") {
+  TemporaryDirectory temporary;
+  const fs::path out_dir = temporary.path() / "out";
+  const CommandResult result =
+      run_kickscope(case_file("column_oscillation"), out_dir, kShortRun + " --log-level debug");
+  INFO("kickscope said: " << result.output);
+  REQUIRE(result.exit_code == 0);
+  const std::vector<std::string> console = log_lines(result.output, kConsoleStamp);
+  const std::vector<std::string> file = log_lines(read_text(out_dir / "run.log"), kFileStamp);
+  CHECK(std::count_if(console.begin(), console.end(),
+                      [](const std::string& line) { return line.rfind("[debug] executor: ", 0) == 0; }) > 0);
+  REQUIRE(!file.empty());
+  CHECK(file.front().rfind("[info] run column_oscillation (2D, 320 particles)", 0) == 0);
+  CHECK(file.back().rfind("[info] run ended: completed", 0) == 0);
+  // Every line of run.log was on the console, in the same order: the console's last lines are run.log's.
+  REQUIRE(console.size() >= file.size());
+  CHECK(std::vector<std::string>(console.end() - static_cast<long>(file.size()), console.end()) == file);
+  CHECK(read_summary(out_dir)["outputs"]["log"] == "run.log");
+}
+
+TEST_CASE("the option --log-level warn keeps info lines off the console and out of run.log", "[cli][log]") {
+  TemporaryDirectory temporary;
+  const fs::path out_dir = temporary.path() / "out";
+  const CommandResult result =
+      run_kickscope(case_file("column_oscillation"), out_dir, kShortRun + " --log-level warn");
+  INFO("kickscope said: " << result.output);
+  REQUIRE(result.exit_code == 0);
+  CHECK(result.output.find("[info]") == std::string::npos);
+  CHECK(result.output.find("state hash") != std::string::npos);  // the summary is not a log line
+  CHECK(read_text(out_dir / "run.log").find("[info]") == std::string::npos);
+}
+
+TEST_CASE(
+    "the option --quiet prints nothing for a good run, still writes run.log, and bad input still names its "
+    "path",
+    "[cli][log]") {
+  TemporaryDirectory temporary;
+  const fs::path out_dir = temporary.path() / "out";
+  const CommandResult result =
+      run_kickscope(case_file("column_oscillation"), out_dir, kShortRun + " --quiet");
+  REQUIRE(result.exit_code == 0);
+  CHECK(result.output.empty());
+  CHECK(read_text(out_dir / "run.log").find("[info] run ended: completed") != std::string::npos);
+  require_refused(case_file("column_oscillation"), kShortRun + " --quiet --set solver.kernal=gimp",
+                  "solver.kernal");
+}
+
+TEST_CASE("summary.json counts the warnings by kind: one for each event of that probe and signal",
+          "[cli][log]") {
+  TemporaryDirectory temporary;
+  const fs::path out_dir = temporary.path() / "out";
+  const CommandResult result = run_kickscope(case_file("dam_break"), out_dir,
+                                             "--threads 1 --policy stop_at_kick --set solver.dt=0.002");
+  INFO("kickscope said: " << result.output);
+  REQUIRE(result.exit_code == 0);
+  std::map<std::string, int> expected;
+  int events = 0;
+  std::ifstream in(out_dir / "events.jsonl");
+  for (std::string line; std::getline(in, line); ++events) {
+    const nlohmann::json event = nlohmann::json::parse(line);
+    ++expected[event["probe"].get<std::string>() + "." + event["signal"].get<std::string>()];
+  }
+  REQUIRE(expected.count("kick_detector.kick") == 1);
+  const nlohmann::json warnings = read_summary(out_dir)["warnings"];
+  CHECK(warnings["by_kind"].get<std::map<std::string, int>>() == expected);
+  CHECK(warnings["total"] == events);
+  // A kick is logged at warn level every time, with its message.
+  CHECK(result.output.find("[warning] step ") != std::string::npos);
 }

@@ -64,6 +64,11 @@ TEST_CASE(
        at = xdmf.find("CollectionType=\"Spatial\"", at + 1))
     ++members;
   CHECK(members == 4 * (trace["steps"][1].get<std::size_t>() - trace["steps"][0].get<std::size_t>() + 1));
+  // replay.log: the replay's lines, with the kick again; its warnings by kind in replay.json.
+  CHECK(ks_test::read_text(folder / "replay.log").find("[warning] step " + std::to_string(onset)) !=
+        std::string::npos);
+  CHECK(report["outputs"]["log"] == "replay.log");
+  CHECK(report["warnings"]["by_kind"]["kick_detector.kick"].get<int>() >= 1);
 
   // The same window replayed again gives the same files, byte for byte (nothing in them is a timestamp).
   auto text = [](const fs::path& file) {

@@ -12,6 +12,7 @@
 #include "check/check.h"
 #include "engine/core/errors.h"
 #include "io/io_error.h"
+#include "log/log.h"
 #include "replay/replay.h"
 #include "reports/compare.h"
 #include "reports/render.h"
@@ -29,18 +30,36 @@ int exit_code_of(Command&& command) {
   try {
     return command();
   } catch (const ks::SceneError& error) {
-    std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
+    ks::logger().error("bad input: {}", error.what());
     return 2;
   } catch (const ks::ReplayError& error) {
-    std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
+    ks::logger().error("bad input: {}", error.what());
     return 2;
   } catch (const ks::ReportInputError& error) {
-    std::fprintf(stderr, "kickscope: bad input: %s\n", error.what());
+    ks::logger().error("bad input: {}", error.what());
     return 2;
   } catch (const std::exception& error) {
-    std::fprintf(stderr, "kickscope: error: %s\n", error.what());
+    ks::logger().error("{}", error.what());
     return 1;
   }
+}
+
+// --log-level and --quiet, on every command.
+void add_log_options(CLI::App& command, std::string& level, bool& quiet) {
+  command
+      .add_option("--log-level", level,
+                  "diagnostics shown and logged: trace, debug, info (default), warn, error, off")
+      ->check(CLI::IsMember(ks::log_level_names()));
+  command.add_flag("--quiet", quiet,
+                   "errors only on the terminal: no progress line, no summary (run.log and replay.log keep "
+                   "every line at --log-level)");
+}
+
+// The settings the options chose. Under --quiet stdout goes to /dev/null: the summaries a command prints
+// there are for a person watching, and its files say the same.
+void apply_log_options(const std::string& level, bool quiet) {
+  ks::configure_logging({ks::parse_log_level(level), quiet});
+  if (quiet && !std::freopen("/dev/null", "w", stdout)) ks::logger().error("--quiet: cannot close stdout");
 }
 
 }  // namespace
@@ -115,8 +134,9 @@ int main(int argc, char** argv) {
   std::string compare_out;
   ks::ReportOptions report_options;
   bool compare_no_plots = false;
-  CLI::App* compare = app.add_subcommand(
-      "compare", "compare runs (run folders, or sweep folders with runs/*/): report.json, report.md, plots");
+  CLI::App* compare = app.add_subcommand("compare",
+                                         "compare runs (run folders, or sweep folders with runs/*/): "
+                                         "report.json, report.md, plots");
   compare->add_option("dirs", compare_dirs, "run folders or sweep folders")->required();
   compare->add_option("--baseline", report_options.baseline,
                       "the run the others are compared with (default: the one differing least from all)");
@@ -151,16 +171,27 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 256));
   check->add_option("--out", check_options.out_dir, "where the runs go (default: runs/check)");
 
+  std::string log_level = "info";
+  bool quiet = false;
+  for (CLI::App* command : app.get_subcommands({})) add_log_options(*command, log_level, quiet);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
     const int code = app.exit(error);
     return code == 0 ? 0 : 2;
   }
+  apply_log_options(log_level, quiet);
+  const bool terminal = isatty(fileno(stderr)) && !quiet;  // where a progress line may be drawn
+  if (ks::logger().should_log(spdlog::level::debug)) {
+    std::string command_line;
+    for (int k = 0; k < argc; ++k) command_line += (k ? " " : "") + std::string(argv[k]);
+    ks::logger().debug("kickscope {}: {}", KICKSCOPE_VERSION, command_line);
+  }
 
   if (compare->parsed()) {
     if (compare_out.empty() && compare_dirs.size() != 1) {
-      std::fprintf(stderr, "kickscope compare: give --out DIR when comparing more than one folder\n");
+      ks::logger().error("kickscope compare: give --out DIR when comparing more than one folder");
       return 2;
     }
     return exit_code_of([&] {
@@ -266,17 +297,16 @@ int main(int argc, char** argv) {
     return exit_code_of([&] {
       // Every run's scene is validated before anything is written (exit 2 on a bad value).
       const ks::SweepMatrix matrix = ks::load_sweep_matrix(matrix_file);
-      const ks::SweepOptions options{sweep_out, jobs, sweep_threads,
-                                     static_cast<bool>(isatty(fileno(stderr)))};
+      const ks::SweepOptions options{sweep_out, jobs, sweep_threads, terminal};
       return mpi ? ks::run_sweep_mpi(matrix, options) : ks::run_sweep(matrix, options);
     });
   }
   if (resume.empty() && (case_file.empty() || out_dir.empty())) {
-    std::fprintf(stderr, "kickscope run: give CASE and --out DIR, or --resume DIR\n");
+    ks::logger().error("kickscope run: give CASE and --out DIR, or --resume DIR");
     return 2;
   }
   if (!resume.empty() && !overrides.empty()) {
-    std::fprintf(stderr, "kickscope run --resume: the variant is the checkpoint's (--set would change it)\n");
+    ks::logger().error("kickscope run --resume: the variant is the checkpoint's (--set would change it)");
     return 2;
   }
 
@@ -295,8 +325,8 @@ int main(int argc, char** argv) {
         checkpoint = resume;
         out_dir = std::filesystem::path(resume).parent_path().parent_path().string();
       }
-      for (const std::string& why : skipped) std::fprintf(stderr, "kickscope: skipped %s\n", why.c_str());
-      std::fprintf(stderr, "kickscope: resuming from %s\n", checkpoint.string().c_str());
+      for (const std::string& why : skipped) ks::warn("checkpoint.skipped", "skipped {}", why);
+      ks::logger().info("resuming from {}", checkpoint.string());
       case_file = checkpoint.string();
     }
     const ks::Scene scene = checkpoint.empty()
@@ -305,7 +335,7 @@ int main(int argc, char** argv) {
     const ks::RunOptions options{.out_dir = out_dir,
                                  .case_name = case_file,
                                  .threads = threads,
-                                 .progress = static_cast<bool>(isatty(fileno(stderr))),
+                                 .progress = terminal,
                                  .resume_from = checkpoint};
     const ks::RunOutcome outcome = ks::run_case(scene, options);
     std::fputs(ks::format_summary(outcome.summary, out_dir).c_str(), stdout);

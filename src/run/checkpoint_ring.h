@@ -11,6 +11,7 @@
 #include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
 #include "io/checkpoint_xdmf.h"
+#include "log/log.h"
 #include "probes/probe_set.h"
 
 namespace ks {
@@ -39,12 +40,15 @@ class CheckpointRing {
     const std::filesystem::path file = dir_ / checkpoint_name(sim.clock().step);
     write_checkpoint(file, checkpoint);
     write_checkpoint_xdmf(file, checkpoint);
+    logger().debug("checkpoint {} written (step {}, t = {:.6g} s)", file.string(), sim.clock().step,
+                   sim.clock().time);
     if (std::find(ring_.begin(), ring_.end(), file) == ring_.end()) ring_.push_back(file);
     ++written_;
     while (static_cast<int>(ring_.size()) > kept_) {
       if (std::find(pinned_.begin(), pinned_.end(), ring_.front()) == pinned_.end()) {
         std::filesystem::remove(ring_.front());
         std::filesystem::remove(checkpoint_xdmf_path(ring_.front()));
+        logger().trace("checkpoint {} removed (the newest {} are kept)", ring_.front().string(), kept_);
       }
       ring_.erase(ring_.begin());
     }
@@ -52,7 +56,10 @@ class CheckpointRing {
   // A kick was found: the checkpoints before it must survive the ring for its replay.
   void pin_newest() {
     for (auto it = ring_.rbegin(); it != ring_.rend() && it - ring_.rbegin() < 2; ++it)
-      if (std::find(pinned_.begin(), pinned_.end(), *it) == pinned_.end()) pinned_.push_back(*it);
+      if (std::find(pinned_.begin(), pinned_.end(), *it) == pinned_.end()) {
+        pinned_.push_back(*it);
+        logger().debug("checkpoint {} pinned for the kick's replay", it->string());
+      }
   }
   nlohmann::json summary() const {
     nlohmann::json pinned = nlohmann::json::array();

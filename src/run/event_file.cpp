@@ -1,6 +1,5 @@
 #include "run/event_file.h"
 
-#include <cstdio>
 #include <string>
 
 #include "io/io_error.h"
@@ -24,14 +23,8 @@ EventFile::EventFile(const std::filesystem::path& file, std::optional<std::int64
   if (!out_) throw IoError("cannot write " + file.string());
 }
 
-void EventFile::write_new(const EventLog& log, bool progress_shown) {
-  for (; written_ < log.size(); ++written_) {
-    const Event& e = log.events()[written_];
-    out_ << e.to_json().dump() << '\n';
-    if (e.level == "kick" || e.level == "fatal")
-      std::fprintf(stderr, "%sstep %lld, t = %.5f s: %s\n", progress_shown ? "\r\033[K" : "",
-                   static_cast<long long>(e.step), e.time, e.message.c_str());
-  }
+void EventFile::write_new(const EventLog& log) {
+  for (; written_ < log.size(); ++written_) out_ << log.events()[written_].to_json().dump() << '\n';
   out_.flush();
   if (!out_) throw IoError("cannot write " + path_.string());
 }

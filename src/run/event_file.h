@@ -16,9 +16,8 @@ class EventFile {
   // Starts the file, or, resuming after `last_step`, keeps the events up to that step (kept()).
   EventFile(const std::filesystem::path& file, std::optional<std::int64_t> last_step);
   const std::vector<Event>& kept() const { return kept_; }
-  // Writes the log's events not written yet; prints a line for each kick and fatal event to stderr
-  // (clearing the progress line first when it is shown). Throws IoError.
-  void write_new(const EventLog& log, bool progress_shown);
+  // Writes the log's events not written yet (their log lines are EventLines'). Throws IoError.
+  void write_new(const EventLog& log);
 
  private:
   std::filesystem::path path_;

@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 
+#include "engine/scene/scene_description.h"
 #include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
@@ -16,9 +17,11 @@
 #include "io/io_error.h"
 #include "io/series_csv.h"
 #include "io/summary.h"
+#include "log/log.h"
 #include "probes/probe_set.h"
 #include "run/checkpoint_ring.h"
 #include "run/event_file.h"
+#include "run/event_lines.h"
 #include "run/progress_line.h"
 #include "run/run_metrics.h"
 #include "run/run_summary.h"
@@ -46,6 +49,8 @@ const std::vector<std::string> kImplicitColumns = {"cfl_flow", "pressure_iterati
 
 template <int Dim>
 void write_frame(FrameWriter& frames, const Simulation<Dim>& sim) {
+  logger().debug("frame {} at step {}, t = {:.6g} s", frames.frames_written(), sim.clock().step,
+                 sim.clock().time);
   const Particles<Dim>& particles = sim.particles();
   const std::vector<double> pressure = sim.particle_pressures();
   frames.write(sim.clock().step, sim.clock().time, particles.size(), particles.position.front().data(),
@@ -96,6 +101,7 @@ class CaseRun {
                                         : "frames") {
     attach_observers(extra);
     open_outputs();
+    log_start();
   }
 
   nlohmann::json run() {
@@ -106,6 +112,10 @@ class CaseRun {
     };
     while (!sim_.reached_end_time() && (options_.end_step < 0 || sim_.clock().step < options_.end_step)) {
       sim_.step();
+      if (logger().should_log(spdlog::level::trace))
+        logger().trace("step {}, t = {:.6g} s, dt = {:.4g} s, effective CFL {:.4g}, max speed {:.4g} m/s",
+                       sim_.clock().step, sim_.clock().time, sim_.clock().last_dt, sim_.effective_cfl(),
+                       sim_.measures().max_speed);
       if (!record_step()) break;
       progress.update(sim_.clock().time, scene_.end_time, sim_.clock().step, elapsed());
     }
@@ -114,6 +124,7 @@ class CaseRun {
     series_->flush();
     nlohmann::json summary = summary_json(wall);
     write_json_file(options_.out_dir / "summary.json", summary);
+    log_end(summary);
     return summary;
   }
 
@@ -143,6 +154,7 @@ class CaseRun {
       series_.emplace(series_file, columns);
     events_.emplace(options_.out_dir / "events.jsonl", continued_);
     if (probes_ && start_.checkpoint) probes_->load(start_.checkpoint->observers, sim_, events_->kept());
+    event_lines_.emplace(events_->kept().size());
     checkpoints_.emplace(options_.out_dir, scene_.output, start_.initial_energy);
     frames_.emplace(options_.out_dir, Dim, frame_stem_);
     metrics_.emplace(scene_, sim_, start_.initial_energy);
@@ -190,7 +202,10 @@ class CaseRun {
     const bool blew_up =
         measures.state_unusable || (!measures.blow_up_reason.empty() && policy != RunPolicy::continue_run);
     const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes_ && probes_->kicked();
-    if (probes_) events_->write_new(probes_->log(), options_.progress);
+    if (probes_) {
+      events_->write_new(probes_->log());
+      event_lines_->report_new(probes_->log());
+    }
     checkpoints_->after_step(sim_, scene_.resolved, probes_.get());
     const bool kick_found = probes_ && probes_->kicks() > kicks_seen_;
     if (kick_found) {
@@ -253,6 +268,7 @@ class CaseRun {
         {"outputs",
          {{"series", "series.csv"},
           {"events", "events.jsonl"},
+          {"log", options_.log_file},
           {"checkpoints", checkpoints_->summary()},
           {"frames", frames_->frames_written() > 0 ? frame_stem_ + ".xdmf" : ""},
           {"frames_written", frames_->frames_written()}}},
@@ -261,6 +277,7 @@ class CaseRun {
     if (probes_ && probes_->energy())
       summary["metrics"]["energy_residual_transfers"] = probes_->energy()->residual_transfers();
     if (!reason_.empty()) summary["reason"] = reason_;
+    summary["warnings"] = {{"total", warnings_.total()}, {"by_kind", warnings_.by_kind()}};
     if (start_.resumed_at())
       summary["resumed_from"] = {{"checkpoint", options_.resume_from.string()},
                                  {"step", *start_.resumed_at()},
@@ -268,6 +285,42 @@ class CaseRun {
     return summary;
   }
 
+  // What the run is and where its outputs go, at info level; the variant, the probes, the executor's
+  // plan and the outputs' intervals at debug.
+  void log_start() const {
+    logger().info("run {} ({}D, {} particles) from t = {:.6g} s to {:.6g} s on {} thread(s) into {}{}",
+                  scene_.name, Dim, sim_.particles().size(), sim_.clock().time, scene_.end_time,
+                  std::max(1, options_.threads), options_.out_dir.string(),
+                  start_.resumed_at() ? fmt::format(", resumed from {}", options_.resume_from.string()) : "");
+    if (!logger().should_log(spdlog::level::debug)) return;
+    logger().debug("variant {}; material {}", describe_solver(scene_.resolved),
+                   describe_material(scene_.resolved));
+    if (probes_) {
+      std::string columns;
+      for (const std::string& column : probes_->columns()) columns += (columns.empty() ? "" : ", ") + column;
+      logger().debug("probes: series columns {}", columns);
+    }
+    for (const std::string& line : sim_.execution_plan()) logger().debug("executor: {}", line);
+    const OutputSpec& output = scene_.output;
+    logger().debug(
+        "outputs: series.csv every {} steps, events.jsonl, {}.h5 + .xdmf every {} s, checkpoints every {} "
+        "steps (the newest {} kept){}",
+        output.series_interval, frame_stem_, output.frame_interval, output.checkpoint_interval,
+        output.checkpoints_kept, options_.log_file.empty() ? "" : ", " + options_.log_file);
+  }
+
+  // How the run ended, and its warnings by kind (summary.json's `warnings`).
+  void log_end(const nlohmann::json& summary) const {
+    logger().info("run ended: {} at t = {:.6g} s after {} steps, {:.2f} s wall{}", status_, sim_.clock().time,
+                  sim_.clock().step, summary["wall_seconds"].get<double>(),
+                  reason_.empty() ? "" : ": " + reason_);
+    std::string kinds;
+    for (const auto& [kind, count] : warnings_.by_kind())
+      kinds += fmt::format("{}{} {}", kinds.empty() ? "" : ", ", kind, count);
+    if (!kinds.empty()) logger().info("warnings by kind: {}", kinds);
+  }
+
+  WarningCount warnings_;  // first: it counts the warnings of everything below
   const Scene& scene_;
   const RunOptions& options_;
   Start<Dim> start_;
@@ -278,6 +331,7 @@ class CaseRun {
   const std::string frame_stem_;
   std::optional<SeriesWriter> series_;
   std::optional<EventFile> events_;
+  std::optional<EventLines> event_lines_;
   std::optional<CheckpointRing<Dim>> checkpoints_;
   std::optional<FrameWriter> frames_;
   std::optional<RunMetrics<Dim>> metrics_;
@@ -319,6 +373,15 @@ template <int Dim>
 RunOutcome run_scene(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra) {
   omp_set_num_threads(std::max(1, options.threads));
   std::filesystem::create_directories(options.out_dir);
+  std::optional<LogFile> log;
+  if (!options.log_file.empty()) {
+    const std::filesystem::path file = options.out_dir / options.log_file;
+    try {
+      log.emplace(file, !options.resume_from.empty() && options.continue_outputs);
+    } catch (const spdlog::spdlog_ex& error) {
+      throw IoError(fmt::format("{}: cannot write the run's log: {}", file.string(), error.what()));
+    }
+  }
   return {CaseRun<Dim>(scene, options, extra).run()};
 }
 template RunOutcome run_scene<2>(const Scene&, const RunOptions&, const ExtraObserver<2>&);

@@ -1,8 +1,8 @@
 #pragma once
 // Running a case (`kickscope run`): the engine, its observers (the probes and any extra one, such as a
 // replay's tracer) and its output files wired together: one scene from its start (or a checkpoint) to its
-// end time, a blow-up or the policy's stop, writing summary.json, series.csv, events.jsonl, checkpoints/
-// and the frames into the output folder (docs/files.md).
+// end time, a blow-up or the policy's stop, writing summary.json, series.csv, events.jsonl, run.log,
+// checkpoints/ and the frames into the output folder (docs/files.md).
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -24,6 +24,9 @@ struct RunOptions {
   bool continue_outputs = true;            // resuming: continue out_dir's series and events (false: new ones)
   std::int64_t end_step = -1;              // stop after this step (a replay window), -1: at the end time
   bool conform_arrays = false;  // resuming another variant's state (a what-if): Simulation::conform
+  // The run's log in out_dir, every line logged while it runs (appended to when resuming with
+  // continue_outputs); empty: none (a replay keeps its own).
+  std::string log_file = "run.log";
 };
 
 struct RunOutcome {

@@ -104,7 +104,8 @@ std::string output_lines(const nlohmann::json& s, const std::filesystem::path& o
             checkpoints = outputs["checkpoints"]["written"].get<int>();
   return fmt::format("  state hash  {}\n", s["state_hash"].get<std::string>()) +
          fmt::format(
-             "  output      {}/  summary.json, series.csv, events.jsonl{}{}\n", out_dir.string(),
+             "  output      {}/  summary.json, series.csv, events.jsonl{}{}{}\n", out_dir.string(),
+             outputs.value("log", "").empty() ? "" : ", " + outputs["log"].get<std::string>(),
              frames > 0 ? fmt::format(", {} ({} frames)", outputs["frames"].get<std::string>(), frames) : "",
              checkpoints > 0 ? fmt::format(", checkpoints/ ({} written)", checkpoints) : "");
 }

@@ -11,15 +11,16 @@ ROOT = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ".")
 
 # folder -> (the layer an include path starts with, ...) that its files may include
 MAY_USE = {
+    "src/log": {"log"},
     "src/engine": {"engine"},
     "src/io": {"engine", "io"},
     "probes": {"engine", "probes"},
-    "src/run": {"engine", "io", "probes", "run"},
-    "replay": {"engine", "io", "probes", "run", "replay"},
+    "src/run": {"engine", "io", "probes", "run", "log"},
+    "replay": {"engine", "io", "probes", "run", "replay", "log"},
     "reports": {"engine", "io", "reports"},
-    "sweep": {"engine", "io", "reports", "sweep"},
-    "check": {"engine", "io", "sweep", "check"},
-    "src/cli": {"engine", "io", "probes", "run", "replay", "reports", "sweep", "check"},
+    "sweep": {"engine", "io", "reports", "sweep", "log"},
+    "check": {"engine", "io", "sweep", "check", "log"},
+    "src/cli": {"engine", "io", "probes", "run", "replay", "reports", "sweep", "check", "log"},
     "bench": {"engine", "io", "probes", "run"},
 }
 LAYER_OF_INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/')

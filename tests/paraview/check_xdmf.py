@@ -154,12 +154,12 @@ def main(kickscope, work):
     start = clock.monotonic()
     run = work / "run"
     subprocess.run([kickscope, "run", str(pathlib.Path(__file__).parents[2] / "cases" / "dam_break.json"),
-                    "--out", str(run), "--threads", "2", "--end-time", "2.6",
+                    "--out", str(run), "--threads", "2", "--end-time", "2.6", "--quiet",
                     "--set", "solver.wave_speed=initial_K", "--set", "solver.cfl=0.3"], check=True)
     events = [json.loads(line) for line in (run / "events.jsonl").read_text().splitlines()]
     kick = next(k for k, event in enumerate(events) if event["level"] == "kick")
-    subprocess.run([kickscope, "replay", str(run), "--event", str(kick), "--threads", "2", "--trace-steps", "5"],
-                   check=True)
+    subprocess.run([kickscope, "replay", str(run), "--event", str(kick), "--threads", "2", "--trace-steps", "5",
+                    "--quiet"], check=True)
     print(f"run and replay: {clock.monotonic() - start:.1f} s")
     for check, path in [(check_frames, run / "frames.xdmf"),
                         (check_checkpoint, sorted((run / "checkpoints").glob("checkpoint-*.xdmf"))[-1]),
