@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -17,6 +19,7 @@
 #include "reports/metric_table.h"
 #include "reports/python_plots.h"
 #include "reports/report_error.h"
+#include "reports/report_html.h"
 
 namespace ks {
 
@@ -29,6 +32,21 @@ using Flat = std::map<std::string, Json>;
 const std::pair<const char*, const char*> kRunPictures[] = {{"animation", "render/run.gif"},
                                                             {"energy", "render/energy.png"},
                                                             {"pressure", "render/pressure_depth.png"}};
+
+// The picture `kickscope render` drew of a run's first kick (render/kick-EEE-step-NNNNNNNNN.png, EEE the
+// event's line in events.jsonl): of those at the kick's step, the lowest line, the first event of the step.
+std::optional<std::string> first_kick_picture(const std::filesystem::path& render_dir, std::int64_t step) {
+  if (!std::filesystem::is_directory(render_dir)) return std::nullopt;
+  const std::string suffix = fmt::format("-step-{:09d}.png", step);
+  std::optional<std::string> first;
+  for (const auto& entry : std::filesystem::directory_iterator(render_dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("kick-", 0) == 0 && name.size() > suffix.size() &&
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0 && (!first || name < *first))
+      first = name;
+  }
+  return first;
+}
 
 // Leaves of a JSON document by path ("solver.kernel", "bodies[0].max"); arrays of plain values are leaves.
 void flatten(const Json& value, const std::string& path, Flat& out) {
@@ -606,6 +624,12 @@ Json write_report(const std::vector<std::filesystem::path>& run_dirs, const std:
       const std::string link = run["dir"].get<std::string>() + "/" + file;
       if (std::filesystem::exists((out_dir / link).lexically_normal())) run["pictures"][label] = link;
     }
+    if (run["first_kick"].is_object()) {
+      const std::string dir = run["dir"].get<std::string>();
+      if (const auto picture = first_kick_picture((out_dir / dir / "render").lexically_normal(),
+                                                  run["first_kick"]["step"].get<std::int64_t>()))
+        run["pictures"]["first_kick"] = dir + "/render/" + *picture;
+    }
   }
   if (options.plots) report["plots"] = {{"speed_error", "speed_error.png"}};
   report["generated_at"] = utc_timestamp();
@@ -616,6 +640,11 @@ Json write_report(const std::vector<std::filesystem::path>& run_dirs, const std:
   md << report_markdown(report);
   md.close();
   if (!md) throw IoError("cannot write " + md_file.string());
+  const std::filesystem::path html_file = out_dir / "report.html";
+  std::ofstream html(html_file, std::ios::trunc);
+  html << report_html(report);
+  html.close();
+  if (!html) throw IoError("cannot write " + html_file.string());
   if (options.plots)
     run_plot_script("speed_error.py",
                     {(out_dir / "report.json").string(), (out_dir / "speed_error.png").string()});

@@ -13,7 +13,7 @@ int finish_sweep(SweepIndex& index, const SweepOptions& options) {
   if (index.summaries() > 0) {
     try {
       write_report({options.out_dir}, options.out_dir, {});
-      std::printf("report: %s/report.json, report.md\n", options.out_dir.string().c_str());
+      std::printf("report: %s/report.json, report.md, report.html\n", options.out_dir.string().c_str());
     } catch (const PlotError& error) {  // the tables are written before the plot: keep them
       warn("sweep.plot_failed", "sweep: the report's plot failed: {}", error.what());
     }

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -109,8 +110,19 @@ TEST_CASE("a report of tiny real runs names each variant, the survivors, the kic
 
   const std::string md = read_text(sweep / "report.md");
   CHECK(md.find("| gimp | solver.kernel=gimp | completed | yes |") != std::string::npos);
-  CHECK(runs[1]["pictures"] == json{{"animation", "runs/big_dt/render/run.gif"}});
-  CHECK(md.find("[animation](runs/big_dt/render/run.gif) |") != std::string::npos);
+  // The kick's picture is the first kick event's: kick-EEE-step-NNNNNNNNN.png, EEE its events.jsonl line.
+  int kick_line = 0;
+  {
+    std::ifstream events(sweep / "runs/big_dt/events.jsonl");
+    for (std::string line; std::getline(events, line) && json::parse(line)["level"] != "kick";) ++kick_line;
+  }
+  char kick_picture[64];
+  std::snprintf(kick_picture, sizeof kick_picture, "runs/big_dt/render/kick-%03d-step-000000004.png",
+                kick_line);
+  CHECK(runs[1]["pictures"] ==
+        json{{"animation", "runs/big_dt/render/run.gif"}, {"first_kick", std::string(kick_picture)}});
+  CHECK(md.find("[animation](runs/big_dt/render/run.gif) [first_kick](" + std::string(kick_picture) +
+                ") |") != std::string::npos);
   CHECK(md.find("| big_dt | solver.dt=0.002 | blew-up | no | 0.008 | t = 0.008 s (step 4) |") !=
         std::string::npos);
   CHECK(json::parse(read_text(sweep / "report.json")) == report);

@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   bool compare_no_plots = false;
   CLI::App* compare = app.add_subcommand("compare",
                                          "compare runs (run folders, or sweep folders with runs/*/): "
-                                         "report.json, report.md, plots");
+                                         "report.json, report.md, report.html, plots");
   compare->add_option("dirs", compare_dirs, "run folders or sweep folders")->required();
   compare->add_option("--baseline", report_options.baseline,
                       "the run the others are compared with (default: the one differing least from all)");
@@ -202,7 +202,7 @@ int main(int argc, char** argv) {
       std::printf("kickscope compare  %zu runs, baseline %s, %zu survived the full duration\n",
                   report["runs"].size(), report["baseline"]["run"].get<std::string>().c_str(),
                   report["survived"].size());
-      std::printf("  output      %s/  report.json, report.md%s\n", out.string().c_str(),
+      std::printf("  output      %s/  report.json, report.md, report.html%s\n", out.string().c_str(),
                   report_options.plots ? ", speed_error.png" : "");
       return 0;
     });
