@@ -25,6 +25,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(MPI REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+include(GNUInstallDirs)  # the installed headers' folder, for the libraries' include paths
 
 add_library(kickscope_warnings INTERFACE)
 target_compile_options(kickscope_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas)
@@ -51,3 +52,26 @@ if(BUILD_TESTING)
   find_package(Catch2 2 REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# The CMake package: `cmake --install build [--prefix P]` installs the libraries a program of its own
+# needs (engine, probes, log; io, run and replay with HDF5) with their headers under include/kickscope/,
+# so that find_package(kickscope) and target_link_libraries(app kickscope::run) work
+# (examples/custom_probe/).
+include(CMakePackageConfigHelpers)
+set(KICKSCOPE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/kickscope)
+foreach(layer engine probes log io run replay)
+  set_target_properties(kickscope_${layer} PROPERTIES EXPORT_NAME ${layer})
+endforeach()
+install(TARGETS kickscope_engine kickscope_probes kickscope_log EXPORT kickscopeCore)
+install(TARGETS kickscope_io kickscope_run kickscope_replay EXPORT kickscopeFiles)
+install(EXPORT kickscopeCore NAMESPACE kickscope:: FILE kickscopeCoreTargets.cmake DESTINATION ${KICKSCOPE_CMAKE_DIR})
+install(EXPORT kickscopeFiles NAMESPACE kickscope:: FILE kickscopeFilesTargets.cmake
+        DESTINATION ${KICKSCOPE_CMAKE_DIR})
+foreach(folder src/engine src/io src/log src/run probes replay)
+  install(DIRECTORY ${folder} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/kickscope FILES_MATCHING PATTERN "*.h")
+endforeach()
+configure_package_config_file(cmake/kickscopeConfig.cmake.in ${CMAKE_BINARY_DIR}/kickscopeConfig.cmake
+                              INSTALL_DESTINATION ${KICKSCOPE_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/kickscopeConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/kickscopeConfig.cmake ${CMAKE_BINARY_DIR}/kickscopeConfigVersion.cmake
+        DESTINATION ${KICKSCOPE_CMAKE_DIR})

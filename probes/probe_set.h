@@ -54,6 +54,10 @@ class ProbeSet final : public StageObserver<Dim> {
       detector_ = std::make_unique<KickDetector<Dim>>(spec.kick, scales, *scan_, energy_);
   }
 
+  // A probe of the caller's own (a program's outside kickscope), which it keeps alive for the run: it is
+  // run after the scene's probes, and its columns, events and memory join theirs (its name must be new).
+  void attach(Probe<Dim>* probe) { probes_.push_back(probe); }
+
   // The fields the engine must compute for these probes.
   ObservedFields needs() const {
     ObservedFields fields = scan_->needs();
@@ -126,12 +130,14 @@ class ProbeSet final : public StageObserver<Dim> {
   template <class P>
   P* add(std::unique_ptr<P> probe) {
     P* raw = probe.get();
-    probes_.push_back(std::move(probe));
+    owned_.push_back(std::move(probe));
+    probes_.push_back(raw);
     return raw;
   }
 
   std::unique_ptr<ParticleScan<Dim>> scan_;
-  std::vector<std::unique_ptr<Probe<Dim>>> probes_;
+  std::vector<std::unique_ptr<Probe<Dim>>> owned_;  // the scene's
+  std::vector<Probe<Dim>*> probes_;                 // the scene's, then the attached ones, in run order
   std::unique_ptr<KickDetector<Dim>> detector_;
   EnergyProbe<Dim>* energy_ = nullptr;
   EventLog log_;

@@ -40,14 +40,17 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME "the layers include only the layers below them"
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})
 # The checks beside the Catch2 tests, each a script over the real binary (exit 77: skipped, with the reason
-# in its output, where the viewer it needs is missing): ParaView's readers on the XDMF files and report.html
-# in headless Chromium.
+# in its output, where the viewer it needs is missing): ParaView's readers on the XDMF files, report.html in
+# headless Chromium, and the CMake package from outside the tree.
 add_test(NAME "ParaView reads frames.xdmf, a checkpoint's and the trace's XDMF as their HDF5 files hold"
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/paraview/run.sh $<TARGET_FILE:kickscope>
                  ${CMAKE_CURRENT_BINARY_DIR}/paraview-check)
 add_test(NAME "report.html in headless Chromium: a row per run, sorting, the pictures, a screenshot"
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/report_html/check_report_html.py
                  $<TARGET_FILE:kickscope> ${CMAKE_CURRENT_BINARY_DIR}/report-html-check)
+add_test(NAME "the installed CMake package builds and runs examples/custom_probe"
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${PROJECT_BINARY_DIR}
+                 $<TARGET_FILE:kickscope> ${CMAKE_CURRENT_BINARY_DIR}/package-check)
 set_tests_properties("ParaView reads frames.xdmf, a checkpoint's and the trace's XDMF as their HDF5 files hold"
                      "report.html in headless Chromium: a row per run, sorting, the pictures, a screenshot"
                      PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "OMP_WAIT_POLICY=passive")

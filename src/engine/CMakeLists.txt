@@ -7,7 +7,10 @@ add_library(kickscope_engine
   simulation/simulation_2d.cpp
   simulation/simulation_3d.cpp
 )
-target_include_directories(kickscope_engine PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(kickscope_engine PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/kickscope>)
+target_compile_features(kickscope_engine PUBLIC cxx_std_20)
 target_link_libraries(kickscope_engine
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt OpenMP::OpenMP_CXX PkgConfig::XXHASH kickscope_warnings)
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt OpenMP::OpenMP_CXX PkgConfig::XXHASH
+         $<BUILD_INTERFACE:kickscope_warnings>)
 target_compile_definitions(kickscope_engine PUBLIC KICKSCOPE_VERSION="${PROJECT_VERSION}")

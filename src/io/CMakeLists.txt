@@ -1,5 +1,3 @@
 # The I/O room: checkpoints, particle frames, the per-step series and JSON files, in HDF5, CSV and JSON.
 add_library(kickscope_io checkpoint_hdf5.cpp checkpoint_xdmf.cpp frames_hdf5.cpp series_csv.cpp summary.cpp xdmf.cpp)
-target_include_directories(kickscope_io PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(kickscope_io PUBLIC kickscope_engine ${HDF5_LIBRARIES})
-target_compile_definitions(kickscope_io PUBLIC ${HDF5_DEFINITIONS})
+target_link_libraries(kickscope_io PUBLIC kickscope_engine hdf5::hdf5_cpp hdf5::hdf5)

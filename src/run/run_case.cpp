@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 
+#include "engine/core/errors.h"
 #include "engine/scene/scene_description.h"
 #include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
@@ -131,8 +132,11 @@ class CaseRun {
  private:
   void attach_observers(const ExtraObserver<Dim>& extra) {
     ObservedFields needs = extra.needs;
+    if (!extra.probes.empty() && !scene_.probes.enabled)
+      throw SceneError("probes.enabled", "true for a run with probes of its own", "false");
     if (scene_.probes.enabled) {
       probes_ = std::make_unique<ProbeSet<Dim>>(scene_, sim_);
+      for (Probe<Dim>* probe : extra.probes) probes_->attach(probe);
       observers_.add(probes_.get());
       needs |= probes_->needs();
     }

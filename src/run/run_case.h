@@ -37,11 +37,18 @@ struct RunOutcome {
 // (status "blew-up"), not an error.
 RunOutcome run_case(const Scene& scene, const RunOptions& options);
 
-// An observer of the run besides the probes (a replay's tracer), with the fields it needs computed.
+template <int Dim>
+class Probe;
+
+// What a caller adds to the run besides the scene's probes: an observer (a replay's tracer) with the
+// fields it needs computed, and probes of its own (examples/custom_probe/), which join the scene's
+// probes (ProbeSet::attach; the scene's probes.enabled must be true): their columns go to series.csv,
+// their events to events.jsonl and the log, their memory to the checkpoints. The caller keeps them alive.
 template <int Dim>
 struct ExtraObserver {
   StageObserver<Dim>* observer = nullptr;
-  ObservedFields needs;
+  ObservedFields needs = {};
+  std::vector<Probe<Dim>*> probes = {};
 };
 // run_case for a scene of dimension Dim, shown also to `extra`.
 template <int Dim>
