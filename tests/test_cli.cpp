@@ -322,3 +322,18 @@ TEST_CASE("summary.json counts the warnings by kind: one for each event of that 
   // A kick is logged at warn level every time, with its message.
   CHECK(result.output.find("[warning] step ") != std::string::npos);
 }
+
+TEST_CASE("a pressure solve that does not converge ends the run failed: exit 1, the reason said under --quiet",
+          "[cli][implicit]") {
+  TemporaryDirectory temporary;
+  const fs::path out_dir = temporary.path() / "out";
+  const CommandResult result =
+      run_kickscope(case_file("column_oscillation"), out_dir,
+                    kShortRun + " --quiet --set solver.integrator=implicit_pressure --set solver.pressure_max_iterations=1");
+  INFO("kickscope said: " << result.output);
+  CHECK(result.exit_code == 1);
+  CHECK(result.output.find("the pressure solve did not converge") != std::string::npos);
+  const nlohmann::json summary = read_summary(out_dir);
+  CHECK(summary["status"] == "failed");
+  CHECK(summary["reason"].get<std::string>().find("solver.pressure_max_iterations 1") != std::string::npos);
+}

@@ -339,6 +339,9 @@ int main(int argc, char** argv) {
                                  .resume_from = checkpoint};
     const ks::RunOutcome outcome = ks::run_case(scene, options);
     std::fputs(ks::format_summary(outcome.summary, out_dir).c_str(), stdout);
-    return outcome.summary["status"] == "failed" ? 1 : 0;  // a solve that failed is not a finding
+    if (outcome.summary["status"] != "failed") return 0;
+    // A solve that failed is not a finding: an error, which --quiet does not hide.
+    ks::logger().error("the run failed: {}", outcome.summary.value("reason", std::string("(no reason)")));
+    return 1;
   });
 }
