@@ -8,7 +8,9 @@
 #include <optional>
 
 #include "engine/core/errors.h"
+#include "engine/core/json_input.h"
 #include "engine/scene/scene.h"
+#include "io/output_path.h"
 #include "io/summary.h"
 #include "sweep/run_process.h"
 #include "sweep/sweep_matrix.h"
@@ -81,13 +83,16 @@ json verdict(const std::string& what, const json& expected, const json& found, b
 }  // namespace
 
 Expectation load_expectation(const std::filesystem::path& file) {
-  const json document = read_document(file);
+  const json document = read_json_file(file);
   try {
     require(document.is_object(), "", "an expectation object", document);
     require_known_keys(document, "", {"name", "description", "case", "set", "tier", "expect"});
+    for (const char* text : {"name", "description", "tier"})
+      if (document.contains(text)) require(document[text].is_string(), text, "a string", document[text]);
     Expectation e;
     e.file = file;
     e.name = document.value("name", file.stem().string());
+    require_output_name(e.name, "name");  // the run's folder under --out, which check clears first
     e.description = document.value("description", "");
     require(document.contains("case") && document["case"].is_string(), "case",
             "the scene's file, relative to the expectation", document.value("case", json("missing")));

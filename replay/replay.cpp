@@ -2,10 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <charconv>
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "engine/core/errors.h"
+#include "engine/core/json_input.h"
 #include "engine/scene/scene.h"
 #include "io/checkpoint_hdf5.h"
 #include "io/io_error.h"
@@ -37,10 +40,17 @@ Series read_series(const std::filesystem::path& file) {
   std::string line;
   std::getline(in, line);
   series.columns = split(line);
+  if (series.columns.size() < 2 || series.columns.front() != "step" || series.columns.back() != "state_hash")
+    throw IoError(
+        fmt::format("{}: not a run's series (its header is not step,...,state_hash)", file.string()));
   while (std::getline(in, line)) {
     std::vector<std::string> fields = split(line);
     if (fields.size() != series.columns.size()) continue;  // a row cut short by a killed run
-    series.rows[std::stoll(fields.front())] = std::move(fields);
+    std::int64_t step = 0;
+    const std::string& first = fields.front();
+    if (std::from_chars(first.data(), first.data() + first.size(), step).ec != std::errc())
+      throw IoError(fmt::format("{}: a row whose step is not a number: {}", file.string(), line));
+    series.rows[step] = std::move(fields);
   }
   return series;
 }
@@ -48,8 +58,28 @@ Series read_series(const std::filesystem::path& file) {
 std::vector<nlohmann::json> read_events(const std::filesystem::path& file) {
   std::ifstream in(file);
   std::vector<nlohmann::json> events;
-  for (std::string line; std::getline(in, line);) events.push_back(nlohmann::json::parse(line));
+  try {
+    for (std::string line; std::getline(in, line);)
+      events.push_back(parse_json(line, fmt::format("{} line {}", file.string(), events.size())));
+  } catch (const SceneError& error) {
+    throw IoError(fmt::format("cannot read the run's events: {}", error.what()));
+  }
   return events;
+}
+
+// A --region the grid can trace: min below max along every axis, inside the domain.
+void check_region(const std::vector<double>& region, const Scene& scene) {
+  const std::size_t d = scene.domain_size.size();
+  if (region.size() != 2 * d)
+    throw ReplayError(
+        fmt::format("--region: expected {} numbers (min then max corner), found {}", 2 * d, region.size()));
+  for (std::size_t axis = 0; axis < d; ++axis) {
+    const double lo = region[axis], hi = region[d + axis];
+    if (!(lo <= hi) || !(lo >= 0.0) || !(hi <= scene.domain_size[axis]))
+      throw ReplayError(
+          fmt::format("--region: expected min <= max within the domain [0, {}] along axis {}, found {} to {}",
+                      scene.domain_size[axis], axis, lo, hi));
+  }
 }
 
 // The box an event points at: a kick's region, a particle's or node's position, a set of cells.
@@ -267,6 +297,9 @@ nlohmann::json replay_window(const ReplayRequest& request, const Plan& plan) {
   const Series original = read_series(request.run_dir / "series.csv");
   const Series replayed = read_series(plan.out / "series.csv");
   nlohmann::json hashes = hash_check(original, replayed);
+  if (hashes["steps_compared"] == 0 && !what_if)
+    throw IoError(fmt::format("{}: none of the window's steps {}..{} is in the run's series to compare with",
+                              (request.run_dir / "series.csv").string(), start, plan.to));
   if (!hashes["first_mismatch"].is_null() && !what_if)
     explain_mismatch<Dim>(request, plan, options, stage_hashes.hashes(), hashes["first_mismatch"]);
 
@@ -327,9 +360,7 @@ nlohmann::json replay(const ReplayRequest& request) {
   std::vector<std::string> overrides = request.overrides;
   overrides.push_back("output.checkpoint_interval=0");  // a replay does not feed the run's ring
   plan.scene = parse_scene(checkpoint_scene(plan.checkpoint), overrides, "replay");
-  if (!request.region.empty() && static_cast<int>(request.region.size()) != 2 * plan.scene.dimension)
-    throw ReplayError(fmt::format("--region: expected {} numbers (min then max corner), found {}",
-                                  2 * plan.scene.dimension, request.region.size()));
+  if (!request.region.empty()) check_region(request.region, plan.scene);
   plan.out = request.run_dir / plan.name;
   std::filesystem::remove_all(plan.out);
   return plan.scene.dimension == 3 ? replay_window<3>(request, plan) : replay_window<2>(request, plan);

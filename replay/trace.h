@@ -174,9 +174,14 @@ template <int Dim>
 void TraceRecorder<Dim>::select(const Simulation<Dim>& sim) {
   selected_ = true;
   const Grid<Dim>& grid = sim.grid();
+  // The node box inside the grid whatever the region (one out of the domain, or not finite, gives a box at
+  // its edge), and never inverted: the walk below visits lo..hi.
+  const auto node_within = [&](double x, int d) {
+    return static_cast<int>(!(x >= 0.0) ? 0.0 : std::min(x, static_cast<double>(grid.cells[d])));
+  };
   for (int d = 0; d < Dim; ++d) {
-    node_lo_[d] = std::max(0, fast_floor(region_.min[d] / grid.h) - margin_);
-    node_hi_[d] = std::min(grid.cells[d], fast_floor(region_.max[d] / grid.h) + 1 + margin_);
+    node_lo_[d] = node_within(std::floor(region_.min[d] / grid.h) - margin_, d);
+    node_hi_[d] = std::max(node_lo_[d], node_within(std::floor(region_.max[d] / grid.h) + 1 + margin_, d));
   }
   IVec<Dim> node = node_lo_;
   while (true) {  // x fastest

@@ -5,21 +5,22 @@
 #include <algorithm>
 #include <fstream>
 
+#include "engine/core/errors.h"
+#include "engine/core/json_input.h"
 #include "reports/report_error.h"
 
 namespace ks {
 
 nlohmann::json read_run_summary(const std::filesystem::path& run_dir) {
   const std::filesystem::path file = run_dir / "summary.json";
-  std::ifstream in(file);
-  if (!in)
+  if (!std::filesystem::is_regular_file(file))
     throw ReportInputError(
         fmt::format("{}: no summary.json (expected a run folder of `kickscope run`)", run_dir.string()));
   nlohmann::json summary;
   try {
-    summary = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& error) {
-    throw ReportInputError(fmt::format("{}: not JSON: {}", file.string(), error.what()));
+    summary = read_json_file(file);
+  } catch (const SceneError& error) {
+    throw ReportInputError(fmt::format("{}: not a summary: {}", file.string(), error.what()));
   }
   // What every report and picture reads without looking twice.
   if (!summary.is_object() || !summary.contains("scene") || !summary["scene"].is_object() ||

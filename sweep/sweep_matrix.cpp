@@ -4,11 +4,12 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
-#include <fstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/json_input.h"
 #include "engine/scene/scene.h"
 #include "engine/state/state_hash.h"
+#include "io/output_path.h"
 
 namespace ks {
 
@@ -96,17 +97,6 @@ std::vector<json> read_excludes(const json& document, const std::vector<Axis>& a
 
 }  // namespace
 
-json read_document(const std::filesystem::path& file) {
-  constexpr const char* kReadable = "a readable JSON file";
-  std::ifstream stream(file);
-  if (!stream) throw SceneError(file.string(), kReadable, "a file that cannot be opened");
-  try {
-    return json::parse(stream);
-  } catch (const json::exception& error) {
-    throw SceneError(file.string(), kReadable, error.what());
-  }
-}
-
 std::vector<std::string> set_assignments(const json& set, const std::string& at) {
   require(set.is_object(), at, "an object {\"scene field path\": value}", set);
   std::vector<std::string> assignments;
@@ -124,7 +114,7 @@ std::string scene_key(const json& resolved_scene) {
 SweepMatrix load_sweep_matrix(const std::filesystem::path& file) {
   SweepMatrix matrix;
   matrix.file = file;
-  matrix.document = read_document(file);
+  matrix.document = read_json_file(file);
   const json& document = matrix.document;
   require(document.is_object(), "", "a sweep matrix object", document);
   require_known_keys(document, "", kMatrixKeys);
@@ -142,8 +132,18 @@ SweepMatrix load_sweep_matrix(const std::filesystem::path& file) {
   const std::vector<Axis> axes = read_axes(document.contains("axes") ? document["axes"] : json("missing"));
   const std::vector<json> excludes = read_excludes(document, axes);
 
-  std::size_t combinations = 1;
-  for (const Axis& axis : axes) combinations *= axis.values.size();
+  double product = 1.0;  // counted in doubles: a product of sizes must not overflow before it is checked
+  std::vector<std::size_t> sizes;
+  for (const Axis& axis : axes) {
+    product *= static_cast<double>(axis.values.size());
+    sizes.push_back(axis.values.size());
+  }
+  if (product > kMaxSweepCombinations)
+    throw SceneError(
+        "axes",
+        fmt::format("at most {:g} combinations of the axes' values (the limit)", kMaxSweepCombinations),
+        fmt::format("{:g} ({})", product, fmt::join(sizes, " x ")));
+  const auto combinations = static_cast<std::size_t>(product);
   const int width = static_cast<int>(std::to_string(combinations - 1).size());
   for (std::size_t index = 0; index < combinations; ++index) {
     // Mixed-radix digits of the product index, the last axis fastest.
@@ -161,6 +161,7 @@ SweepMatrix load_sweep_matrix(const std::filesystem::path& file) {
       run.overrides.push_back(assignment(path, value));
       run.name += fmt::format("_{}-{}", name_part(path.substr(path.find_last_of('.') + 1)), name_part(value));
     }
+    require_output_name(run.name, "axes (the name of run " + run.name.substr(0, run.name.find('_')) + ")");
     auto matches = [&](const json& exclude) {
       for (const auto& [path, value] : exclude.items())
         if (run.variant[path] != value) return false;

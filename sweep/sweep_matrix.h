@@ -12,6 +12,8 @@
 
 namespace ks {
 
+inline constexpr double kMaxSweepCombinations = 1e4;  // runs of a matrix, excluded ones counted
+
 struct SweepRun {
   std::string name;                    // the run's folder under DIR/runs/: product index and axis values
   nlohmann::json variant;              // {"axis path": value, ...}, the axes' values of this run
@@ -32,8 +34,6 @@ SweepMatrix load_sweep_matrix(const std::filesystem::path& file);
 // SceneError at AT.KEY for a key of `object` that is not one of `keys`.
 void require_known_keys(const nlohmann::json& object, const std::string& at,
                         const std::vector<std::string>& keys);
-// A JSON file, or SceneError naming the file.
-nlohmann::json read_document(const std::filesystem::path& file);
 // A `set` object {"scene field path": value} as `kickscope run --set` assignments (SceneError at `at`
 // when it is not an object).
 std::vector<std::string> set_assignments(const nlohmann::json& set, const std::string& at);

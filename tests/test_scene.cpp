@@ -154,10 +154,9 @@ TEST_CASE("a body outside the domain is refused", "[scene][bad input]") {
   CHECK(refusal(with(minimal_scene(), "/bodies/0/min", {0.0, 0.0, 0.0})).path() == "bodies[0].min");
 }
 
-TEST_CASE("a CFL number <= 0 or > 1 is refused", "[scene][bad input]") {
+TEST_CASE("a CFL number <= 0 is refused", "[scene][bad input]") {
   CHECK(refusal(with(minimal_scene(), "/solver/cfl", 0.0)).path() == "solver.cfl");
-  CHECK(refusal(with(minimal_scene(), "/solver/cfl", -0.1)).path() == "solver.cfl");
-  CHECK(refusal(with(minimal_scene(), "/solver/cfl", 1.5)).expected() == "a number in (0, 1]");
+  CHECK(refusal(with(minimal_scene(), "/solver/cfl", -0.1)).expected() == "a number > 0");
 }
 
 TEST_CASE("a packing correction outside [0, 1] is refused", "[scene][bad input]") {

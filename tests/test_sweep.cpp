@@ -148,12 +148,12 @@ TEST_CASE("a bad sweep matrix is refused with the JSON path of the bad field", "
 TEST_CASE("kickscope sweep with a bad matrix exits 2 and writes nothing", "[sweep]") {
   TemporaryFolder folder("kickscope-sweep-cli-refused");
   json matrix = small_matrix(0.01);
-  matrix["set"]["solver.cfl"] = 7;
+  matrix["set"]["solver.cfl"] = -7;
   const fs::path out = folder.path / "out";
   const CommandResult result = sweep(write_matrix(folder.path, matrix), out, "--jobs 2");
   INFO(result.output);
   CHECK(result.exit_code == 2);
-  CHECK(result.output.find("solver.cfl: expected a number in (0, 1]") != std::string::npos);
+  CHECK(result.output.find("solver.cfl: expected a number > 0") != std::string::npos);
   CHECK_FALSE(fs::exists(out));
 }
 

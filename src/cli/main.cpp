@@ -23,6 +23,9 @@
 
 namespace {
 
+constexpr int kMaxStepOption = 1'000'000'000;  // --lead and --trace-steps: steps, as many as a run may have
+constexpr int kMaxMarginCells = 1000;
+
 // Runs a command, mapping what it throws to the exit codes: 2 for bad input, 1 for anything else.
 template <class Command>
 int exit_code_of(Command&& command) {
@@ -63,10 +66,11 @@ int main(int argc, char** argv) {
   run->add_option("--set", overrides, "override a scene field, e.g. --set solver.kernel=gimp (repeatable)");
   run->add_option("--threads", threads, "OpenMP threads (results are bit-identical for any count)")
       ->check(CLI::Range(1, 256));
-  run->add_option("--end-time", end_time, "override end_time, s (validated like the scene's end_time)");
+  auto* end_time_option =
+      run->add_option("--end-time", end_time, "override end_time, s (validated like the scene's end_time)");
   std::string policy;
-  run->add_option("--policy", policy,
-                  "what ends a run early: continue, stop_at_kick or stop_at_blow_up (default)");
+  auto* policy_option = run->add_option(
+      "--policy", policy, "what ends a run early: continue, stop_at_kick or stop_at_blow_up (default)");
 
   std::string replay_dir;
   int replay_event = -1, lead = 200;
@@ -86,15 +90,16 @@ int main(int argc, char** argv) {
   auto* to_option = replay->add_option("--to", replay_to, "last step of the window");
   event_option->excludes(from_option)->excludes(to_option);
   from_option->needs(to_option);
-  replay->add_option("--lead", lead, "with --event: start at least this many steps before its onset");
+  replay->add_option("--lead", lead, "with --event: start at least this many steps before its onset")
+      ->check(CLI::Range(0, kMaxStepOption));
   replay->add_option("--set", replay_overrides, "a what-if: change the variant from the checkpoint on");
   replay->add_option("--threads", replay_threads, "OpenMP threads")->check(CLI::Range(1, 256));
   replay
       ->add_option("--trace-steps", trace_steps,
                    "trace.h5: this many steps before the event (or the window's end) to the end; 0: none")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0LL, static_cast<long long>(kMaxStepOption)));
   replay->add_option("--margin", margin_cells, "trace.h5: cells around the event's region")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, kMaxMarginCells));
   replay->add_option("--region", region, "trace.h5: the region's min then max corner, m (x0,y0,x1,y1)")
       ->delimiter(',');
 
@@ -281,8 +286,9 @@ int main(int argc, char** argv) {
   }
 
   return exit_code_of([&] {
-    if (!end_time.empty()) overrides.push_back("end_time=" + end_time);
-    if (!policy.empty()) overrides.push_back("probes.policy=" + policy);
+    // Given empty, they reach validation as "" and are refused there.
+    if (end_time_option->count() > 0) overrides.push_back("end_time=" + end_time);
+    if (policy_option->count() > 0) overrides.push_back("probes.policy=" + policy);
     std::filesystem::path checkpoint;
     if (!resume.empty()) {
       std::vector<std::string> skipped;

@@ -1,7 +1,9 @@
 # The engine: the scene model and its validation, the state, kernels, materials, transfers, the stages,
 # the schemes as stage lists and the executor that runs them. It links no I/O, probes, replay or reports.
 add_library(kickscope_engine
+  core/json_input.cpp
   scene/scene.cpp
+  scene/scene_limits.cpp
   scene/scene_description.cpp
   state/state_hash.cpp
   simulation/simulation_2d.cpp

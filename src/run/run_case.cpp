@@ -9,6 +9,8 @@
 #include <memory>
 #include <optional>
 
+#include "engine/core/errors.h"
+#include "engine/core/warning.h"
 #include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
@@ -74,6 +76,11 @@ struct Start {
       throw CheckpointError(
           fmt::format("{}: not a checkpoint of this run ({})", options.resume_from.string(), why));
     sim.restore(checkpoint->particles, checkpoint->clock, checkpoint->dissipated_energy, checkpoint->resorts);
+    // Resuming past the end time would only rewrite the run's summary with a shorter one.
+    if (sim.reached_end_time())
+      throw SceneError("end_time",
+                       fmt::format("a time after the checkpoint's, t = {:.9g} s", checkpoint->clock.time),
+                       fmt::format("{:g}", scene.end_time));
   }
   std::optional<std::int64_t> resumed_at() const {
     return checkpoint ? std::optional<std::int64_t>(checkpoint->clock.step) : std::nullopt;
@@ -132,6 +139,7 @@ class CaseRun {
   // A resumed run continues its series and events from the checkpoint's step (unless the options ask for
   // new ones, as a replay does); its frames go to a file of their own (the first run's stay as they were).
   void open_outputs() {
+    std::filesystem::create_directories(options_.out_dir);
     std::vector<std::string> columns = kSeriesColumns;
     if (sim_.model().implicit()) columns.insert(columns.end(), kImplicitColumns.begin(), kImplicitColumns.end());
     if (probes_)
@@ -318,7 +326,7 @@ nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint) {
 template <int Dim>
 RunOutcome run_scene(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra) {
   omp_set_num_threads(std::max(1, options.threads));
-  std::filesystem::create_directories(options.out_dir);
+  for (const std::string& warning : scene.warnings) warn(warning);
   return {CaseRun<Dim>(scene, options, extra).run()};
 }
 template RunOutcome run_scene<2>(const Scene&, const RunOptions&, const ExtraObserver<2>&);

@@ -7,12 +7,13 @@
 #include <array>
 #include <cmath>
 #include <concepts>
-#include <fstream>
 #include <limits>
-#include <regex>
+#include <optional>
 #include <span>
 
 #include "engine/core/errors.h"
+#include "engine/core/json_input.h"
+#include "engine/scene/scene_limits.h"
 
 // The schema is written once, as the readers below: each line names a key, the field it fills and the rule
 // its value obeys. A reader writes every default it uses back into the document, so the document it has read
@@ -408,7 +409,7 @@ SolverSpec read_solver(ObjectReader in) {
           "0 unless solver.stabilization is \"cell_J\" (it smooths the cell values)",
           solver.cell_J_diffusion);
   in.optional("bulk_viscosity", solver.bulk_viscosity, Number{.low = 0, .high = 2});
-  in.optional("cfl", solver.cfl, Number{.low = 0, .low_open = true, .high = 1});
+  in.optional("cfl", solver.cfl, kPositive);
   in.optional("wave_speed", solver.wave_speed, OneOf<WaveSpeedKind>{});
   in.optional("dt", solver.fixed_dt, TimeStep{});
   in.optional("sort_interval", solver.sort_interval, Integer{1});
@@ -529,34 +530,69 @@ Scene read_scene(json& document, const std::string& default_name) {
   scene.output = read_output(in.section("output", Presence::optional));
   scene.probes = read_probes(in.section("probes", Presence::optional));
   in.refuse_unknown_keys();
+  check_scene_limits(scene);
+  if (scene.solver.cfl > 1.0)
+    scene.warnings.push_back(fmt::format(
+        "solver.cfl {:g} is above 1, the explicit step's stability limit: the run may go unstable",
+        scene.solver.cfl));
   return scene;
 }
 
 // ---- Overrides
 
+constexpr std::size_t kMaxSetPathLength = 256;  // a scene's longest path is some 40 characters
+
+// One step of a --set path: a key, or an array index.
+struct PathStep {
+  std::string key;
+  std::optional<std::size_t> index;
+};
+
+// "bodies[0].max" as steps: keys by dots, each followed by any number of [i] (at most 9 digits).
+std::vector<PathStep> path_steps(const std::string& path) {
+  const auto refuse = [&] {
+    throw SceneError("--set", "path=value with a path like solver.cfl or bodies[0].max", json(path).dump());
+  };
+  if (path.size() > kMaxSetPathLength)
+    throw SceneError("--set", fmt::format("a path of at most {} characters", kMaxSetPathLength),
+                     fmt::format("{} characters", path.size()));
+  std::vector<PathStep> steps;
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t end = path.find_first_of(".[]", at);
+    const std::string key = path.substr(at, end == std::string::npos ? std::string::npos : end - at);
+    if (key.empty()) refuse();
+    steps.push_back({key, std::nullopt});
+    at = end;
+    while (at < path.size() && path[at] == '[') {
+      const std::size_t close = path.find(']', at);
+      const std::string digits = path.substr(at + 1, close == std::string::npos ? 0 : close - at - 1);
+      if (digits.empty() || digits.size() > 9 || !std::ranges::all_of(digits, ::isdigit)) refuse();
+      steps.push_back({"", std::stoul(digits)});
+      at = close + 1;
+    }
+    if (at >= path.size()) return steps;
+    if (path[at] != '.') refuse();
+    ++at;
+  }
+}
+
 // The value at a dotted path such as "bodies[0].max", creating the objects missing on the way so that an
 // override may set what the file left to its default.
 json& value_at(json& document, const std::string& path) {
-  static const std::regex whole(R"([^.\[\]]+(\[\d{1,9}\])*(\.[^.\[\]]+(\[\d{1,9}\])*)*)");
-  static const std::regex step(R"(([^.\[\]]+)|\[(\d+)\])");
-  require(std::regex_match(path, whole), "--set", "path=value with a path like solver.cfl or bodies[0].max",
-          path);
   json* node = &document;
   std::string walked;
-  for (auto match = std::sregex_iterator(path.begin(), path.end(), step); match != std::sregex_iterator();
-       ++match) {
-    if ((*match)[1].matched) {
-      const std::string key = (*match)[1].str();
+  for (const PathStep& step : path_steps(path)) {
+    if (!step.index) {
       if (node->is_null()) *node = json::object();
       require(node->is_object(), walked, "an object (the --set path goes inside it)", *node);
-      walked = child_path(walked, key);
-      node = &(*node)[key];
+      walked = child_path(walked, step.key);
+      node = &(*node)[step.key];
     } else {
-      const std::size_t index = std::stoul((*match)[2].str());
-      walked = element_path(walked, index);
-      if (!node->is_array() || index >= node->size())
+      walked = element_path(walked, *step.index);
+      if (!node->is_array() || *step.index >= node->size())
         throw SceneError(walked, "an existing element", "missing");
-      node = &(*node)[index];
+      node = &(*node)[*step.index];
     }
   }
   return *node;
@@ -564,27 +600,18 @@ json& value_at(json& document, const std::string& path) {
 
 // "path=value": the value is JSON when it parses as JSON, else a plain string (solver.kernel=gimp).
 void apply_override(json& document, const std::string& assignment) {
+  require(valid_utf8(assignment), "--set", "path=value in UTF-8", "bytes that are not UTF-8");
   const std::size_t equals = assignment.find('=');
   require(equals != std::string::npos, "--set", "path=value", assignment);
-  const std::string text = assignment.substr(equals + 1);
-  json value = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded()) value = text;
-  value_at(document, assignment.substr(0, equals)) = std::move(value);
+  const std::string path = assignment.substr(0, equals), text = assignment.substr(equals + 1);
+  json value = json::accept(text) ? parse_json(text, "--set " + path) : json(text);
+  value_at(document, path) = std::move(value);
 }
 
 }  // namespace
 
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
-  constexpr const char* kReadable = "a readable JSON file";
-  std::ifstream stream(file);
-  if (!stream) throw SceneError(file.string(), kReadable, "a file that cannot be opened");
-  json document;
-  try {
-    document = json::parse(stream);
-  } catch (const json::exception& error) {
-    throw SceneError(file.string(), kReadable, error.what());
-  }
-  return parse_scene(document, overrides, file.stem().string());
+  return parse_scene(read_json_file(file), overrides, file.stem().string());
 }
 
 // Overrides go into the raw document before it is read, so they pass the same checks as the file.

@@ -149,7 +149,8 @@ struct Scene {
   ReferenceKind reference = ReferenceKind::none;
   OutputSpec output;
   ProbesSpec probes;
-  nlohmann::json resolved;  // the scene as JSON with every default filled in
+  nlohmann::json resolved;            // the scene as JSON with every default filled in
+  std::vector<std::string> warnings;  // accepted values a user should know of (ks::warn prints them)
 };
 
 // Reads a scene file, applies `overrides` ("a.b.c=value", value parsed as JSON or else taken as a

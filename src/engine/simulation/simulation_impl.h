@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "engine/core/errors.h"
+#include "engine/scene/scene_limits.h"
 #include "engine/schemes/scheme.h"
 #include "engine/simulation/simulation.h"
 #include "engine/stages/measures.h"
@@ -38,15 +39,9 @@ inline AnyKernel make_kernel(KernelKind kind, int particles_per_cell) {
   return QuadraticBSplineKernel{};
 }
 
-// The scene's one fluid (every body's material must be bodies[0]'s).
+// The scene's one fluid: bodies[0]'s, which every body has (engine/scene/scene_limits.h checks it).
 inline const MaterialSpec& fluid_of(const Scene& scene) {
-  const int material = scene.bodies.front().material_index;
-  for (std::size_t b = 1; b < scene.bodies.size(); ++b)
-    if (scene.bodies[b].material_index != material)
-      throw SceneError("bodies[" + std::to_string(b) + "].material",
-                       "the material of bodies[0] (one fluid per scene)",
-                       "\"" + scene.bodies[b].material + "\"");
-  return scene.materials.at(material);
+  return scene.materials.at(scene.bodies.front().material_index);
 }
 
 inline const Scene& of_dimension(const Scene& scene, int dimension) {
@@ -111,6 +106,7 @@ template <int Dim>
 Simulation<Dim>::Simulation(const Scene& scene)
     : scene_(scene), model_(scene), stages_(scheme_stages(model_)) {
   refresh_measures(model_);
+  check_first_time_step(scene, time_step_for_next());
   plan();
 }
 

@@ -11,6 +11,7 @@
 
 #include "engine/materials/fluid.h"
 #include "engine/scene/scene.h"
+#include "engine/scene/scene_limits.h"
 #include "engine/state/particles.h"
 
 namespace ks {
@@ -28,8 +29,9 @@ Particles<Dim> seed_particles(const Scene& scene, const MaterialSpec& material, 
   for (const BodySpec& body : scene.bodies) {
     const double spacing = h / body.particles_per_cell;
     const Vec<Dim> lo = to_vec(body.min), hi = to_vec(body.max);
+    const std::vector<double> lattice = lattice_counts(scene, body);  // within kMaxParticles in all
     IVec<Dim> count;
-    for (int d = 0; d < Dim; ++d) count[d] = static_cast<int>(std::floor((hi[d] - lo[d]) / spacing + 1e-9));
+    for (int d = 0; d < Dim; ++d) count[d] = static_cast<int>(lattice[d]);
     const int total = count.prod();
     for (int k = 0; k < total; ++k) {
       Vec<Dim> x;

@@ -1,0 +1,270 @@
+// Hostile but fair input (docs/scenes.md "Limits", docs/cli.md "Exit codes"): every value a user can give
+// is either run or refused as bad input naming its JSON path, with exit code 2 and nothing written; none
+// crashes, hangs or allocates without bound, and no output path leaves --out.
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "engine/core/errors.h"
+#include "engine/scene/scene.h"
+#include "engine/simulation/simulation.h"
+#include "run/run_case.h"
+#include "support.h"
+#include "sweep/sweep_matrix.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ks_test::case_path;
+using ks_test::shell_quoted;
+using ks_test::TemporaryFolder;
+
+struct Outcome {
+  int exit_code;
+  std::string output;  // stdout and stderr together
+};
+
+// `kickscope ARGS` through the shell, its output in a file beside `folder`'s contents.
+Outcome kickscope(const fs::path& folder, const std::string& args) {
+  const fs::path log = folder / "console.log";
+  const std::string command = "timeout 120 " + shell_quoted(KICKSCOPE_BINARY) + " " + args + " > " +
+                              shell_quoted(log.string()) + " 2>&1";
+  const int status = std::system(command.c_str());
+  REQUIRE(WIFEXITED(status));
+  return {WEXITSTATUS(status), ks_test::read_text(log)};
+}
+
+json dam_break() {
+  std::ifstream in(case_path("dam_break"));
+  return json::parse(in);
+}
+
+fs::path write_json(const fs::path& file, const json& value) {
+  std::ofstream(file) << value.dump();
+  return file;
+}
+
+// The path parse_scene refuses `document` at; "(accepted)" when it takes it.
+std::string refused_at(const json& document, const std::vector<std::string>& overrides = {}) {
+  try {
+    ks::parse_scene(document, overrides, "test");
+  } catch (const ks::SceneError& error) {
+    return error.path();
+  }
+  return "(accepted)";
+}
+
+// A short run with checkpoints every 20 steps (column_oscillation: 2 x 20 cells).
+fs::path short_run(const fs::path& dir) {
+  const ks::Scene scene =
+      ks::load_scene(case_path("column_oscillation"),
+                     {"output.checkpoint_interval=20", "output.frame_interval=0", "end_time=0.01"});
+  ks::run_case(scene, {.out_dir = dir, .case_name = "column", .threads = 1});
+  return dir;
+}
+
+}  // namespace
+
+TEST_CASE("an expectation whose name leaves --out is refused, and nothing outside it is cleared",
+          "[hostile][check]") {
+  TemporaryFolder folder("kickscope-hostile-check");
+  fs::create_directories(folder.path / "victim");
+  std::ofstream(folder.path / "victim" / "keep") << "keep";
+  const json expectation = {{"case", case_path("column_oscillation")},
+                            {"set", {{"end_time", 0.002}, {"output.frame_interval", 0}}},
+                            {"expect", {{"status", "completed"}}}};
+  for (const json& name : {json("../../victim"), json(".."), json("/tmp"), json("a/b"), json("")}) {
+    json bad = expectation;
+    bad["name"] = name;
+    const fs::path file = write_json(folder.path / "bad.json", bad);
+    const Outcome outcome =
+        kickscope(folder.path, "check " + shell_quoted(file.string()) + " --out " +
+                                   shell_quoted((folder.path / "check" / "out").string()));
+    INFO(name << ": " << outcome.output);
+    CHECK(outcome.exit_code == 2);
+    CHECK_THAT(outcome.output, Catch::Contains("bad.json: name: expected a folder name"));
+    CHECK(fs::exists(folder.path / "victim" / "keep"));
+  }
+  for (const char* key : {"name", "tier", "description"}) {
+    json bad = expectation;
+    bad[key] = 7;
+    const fs::path file = write_json(folder.path / "typed.json", bad);
+    const Outcome outcome = kickscope(folder.path, "check " + shell_quoted(file.string()) + " --out " +
+                                                       shell_quoted((folder.path / "out").string()));
+    INFO(outcome.output);
+    CHECK(outcome.exit_code == 2);
+    CHECK_THAT(outcome.output, Catch::Contains(std::string("typed.json: ") + key + ": expected a string"));
+  }
+}
+
+TEST_CASE("a replay region inverted or outside the domain is refused at once", "[hostile][replay]") {
+  TemporaryFolder folder("kickscope-hostile-region");
+  const fs::path run = short_run(folder.path / "run");
+  for (const char* region : {"0.03,0.1,0.01,0.05", "5,5,6,6", "-1,0,0.01,0.1", "0,0,nan,0.1"}) {
+    const Outcome outcome =
+        kickscope(folder.path, "replay " + shell_quoted(run.string()) + " --from 40 --to 60 --region " + region);
+    INFO(region << ": " << outcome.output);
+    CHECK(outcome.exit_code == 2);
+    CHECK_THAT(outcome.output, Catch::Contains("--region: expected min <= max within the domain"));
+  }
+}
+
+TEST_CASE("scenes that would make no particles, or too many, are refused naming the body", "[hostile][scene]") {
+  json scene = dam_break();
+  for (const int per_cell : {1159, 46341, 2147483647}) {
+    INFO(per_cell);
+    CHECK(refused_at(scene, {"bodies[0].particles_per_cell=" + std::to_string(per_cell)}) == "bodies[0]");
+  }
+  CHECK(refused_at(scene, {"bodies[0].max=[0.604,0.4]"}) == "bodies[0]");  // thinner than h / 2
+  CHECK(refused_at(scene, {"domain.cell_size=1e-5"}) == "domain.cell_size");  // 2e10 nodes
+  CHECK(refused_at(scene, {"domain.cell_size=1e300"}) == "domain.cell_size");  // 0 cells
+}
+
+TEST_CASE("a time step or frame interval that cannot advance the clock is refused", "[hostile][scene]") {
+  const json scene = dam_break();
+  auto first_step_refused_at = [&](const std::vector<std::string>& overrides) {
+    try {
+      ks::Simulation<2> sim(ks::parse_scene(scene, overrides, "test"));
+    } catch (const ks::SceneError& error) {
+      return error.path();
+    }
+    return std::string("(accepted)");
+  };
+  CHECK(first_step_refused_at({"materials.water.K=1e308"}) == "solver.dt");  // c = inf: dt = 0
+  CHECK(first_step_refused_at({"solver.cfl=1e-308"}) == "solver.dt");
+  CHECK(refused_at(scene, {"solver.dt=1e-300"}) == "solver.dt");
+  CHECK(refused_at(scene, {"output.frame_interval=1e-300"}) == "output.frame_interval");
+  CHECK(first_step_refused_at({}) == "(accepted)");
+}
+
+TEST_CASE("a CFL number above 1 is accepted with a warning", "[hostile][scene]") {
+  const ks::Scene scene = ks::parse_scene(dam_break(), {"solver.cfl=1.5"}, "test");
+  CHECK(scene.solver.cfl == 1.5);
+  REQUIRE(scene.warnings.size() == 1);
+  CHECK_THAT(scene.warnings.front(), Catch::Contains("solver.cfl 1.5 is above 1"));
+  CHECK(ks::parse_scene(dam_break(), {}, "test").warnings.empty());
+  TemporaryFolder folder("kickscope-hostile-cfl");
+  const Outcome outcome =
+      kickscope(folder.path, "run " + shell_quoted(case_path("dam_break")) + " --out " +
+                                 shell_quoted((folder.path / "run").string()) +
+                                 " --end-time 0.002 --set solver.cfl=1.5 --set output.frame_interval=0");
+  CHECK(outcome.exit_code == 0);
+  CHECK_THAT(outcome.output, Catch::Contains("kickscope: warning: solver.cfl 1.5 is above 1"));
+}
+
+TEST_CASE("deep nesting and long --set paths are refused, not a crash", "[hostile][scene]") {
+  TemporaryFolder folder("kickscope-hostile-deep");
+  const std::string deep = std::string(80000, '[') + std::string(80000, ']');
+  std::ofstream(folder.path / "deep.json") << R"({"name": )" << deep << "}";
+  CHECK_THROWS_WITH(ks::load_scene(folder.path / "deep.json"), Catch::Contains("nested at most 64 levels"));
+  CHECK_THAT(refused_at(dam_break(), {"description=" + deep}), Catch::StartsWith("--set description: [0]"));
+  CHECK(refused_at(dam_break(), {std::string(30000, 'a') + "=1"}) == "--set");
+  std::ofstream(folder.path / "summary.json") << deep;
+  const Outcome outcome = kickscope(folder.path, "compare " + shell_quoted(folder.path.string()) + " --no-plots");
+  CHECK(outcome.exit_code == 2);
+}
+
+TEST_CASE("a sweep matrix of too many combinations is refused before any is made", "[hostile][sweep]") {
+  TemporaryFolder folder("kickscope-hostile-sweep");
+  json axes = json::array();
+  for (const char* path : {"solver.cfl", "solver.flip_fraction", "solver.packing_correction", "end_time",
+                           "probes.kick.acceleration_g", "probes.kick.speed_factor"}) {
+    json values = json::array();
+    for (int v = 1; v <= 30; ++v) values.push_back(v / 100.0);
+    axes.push_back({{"path", path}, {"values", values}});
+  }
+  const fs::path file = write_json(folder.path / "matrix.json", {{"case", case_path("dam_break")}, {"axes", axes}});
+  CHECK_THROWS_WITH(ks::load_sweep_matrix(file), Catch::StartsWith("axes: expected at most 10000 combinations"));
+}
+
+TEST_CASE("overlapping bodies and a key given twice are refused", "[hostile][scene]") {
+  json scene = dam_break();
+  scene["bodies"].push_back(scene["bodies"][0]);
+  CHECK(refused_at(scene) == "bodies[1]");
+  scene["bodies"][1]["min"] = {0.0, 0.0};
+  scene["bodies"][1]["max"] = {0.6, 0.4};  // side by side: accepted
+  CHECK(refused_at(scene) == "(accepted)");
+  TemporaryFolder folder("kickscope-hostile-keys");
+  std::ofstream(folder.path / "twice.json")
+      << R"({"name": "a", "domain": {"size": [1, 1], "cell_size": 0.1, "cell_size": 0.05}})";
+  try {
+    ks::load_scene(folder.path / "twice.json");
+    FAIL("accepted");
+  } catch (const ks::SceneError& error) {
+    CHECK(error.path() == (folder.path / "twice.json").string() + ": domain.cell_size");
+    CHECK(error.expected() == "each key once in an object");
+  }
+}
+
+TEST_CASE("bad command lines exit 2 with a message, and write nothing", "[hostile][cli]") {
+  TemporaryFolder folder("kickscope-hostile-cli");
+  const fs::path out = folder.path / "out";
+  const std::string run = "run " + shell_quoted(case_path("dam_break")) + " --out " + shell_quoted(out.string());
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {run + " --set \"$(printf 'name=\\377')\"", "--set: expected path=value in UTF-8"},
+      {run + " --set \"$(printf 'description=\\303')\"", "--set: expected path=value in UTF-8"},
+      {"run " + shell_quoted(KICKSCOPE_SOURCE_DIR "/cases") + " --out " + shell_quoted(out.string()),
+       "expected a readable JSON file, found a directory"},
+      {run + " --end-time ''", "end_time: expected a number > 0"},
+      {run + " --policy ''", "probes.policy: expected one of"},
+  };
+  for (const auto& [args, message] : cases) {
+    const Outcome outcome = kickscope(folder.path, args);
+    INFO(args << ": " << outcome.output);
+    CHECK(outcome.exit_code == 2);
+    CHECK_THAT(outcome.output, Catch::Contains(message));
+    CHECK_FALSE(fs::exists(out));
+  }
+  const fs::path two = folder.path / "two.json";
+  json scene = dam_break();
+  scene["materials"]["oil"] = {{"density", 900}, {"K", 1e4}};
+  scene["bodies"].push_back(scene["bodies"][0]);
+  scene["bodies"][1]["material"] = "oil";
+  scene["bodies"][1]["min"] = {0.0, 0.0};
+  scene["bodies"][1]["max"] = {0.2, 0.2};
+  write_json(two, scene);
+  const Outcome materials =
+      kickscope(folder.path, "run " + shell_quoted(two.string()) + " --out " + shell_quoted(out.string()));
+  CHECK(materials.exit_code == 2);
+  CHECK_THAT(materials.output, Catch::Contains("bodies[1].material: expected the material of bodies[0]"));
+  CHECK_FALSE(fs::exists(out));
+
+  const fs::path runs = short_run(folder.path / "run");
+  for (const char* args : {" --event 0 --lead -1000", " --event 0 --trace-steps -1", " --event 0 --margin -1"}) {
+    const Outcome outcome = kickscope(folder.path, "replay " + shell_quoted(runs.string()) + args);
+    INFO(args << ": " << outcome.output);
+    CHECK(outcome.exit_code == 2);
+    CHECK(outcome.output.size() < 200);  // no 300-digit bound
+  }
+}
+
+TEST_CASE("a resume whose end time is before the checkpoint is refused and keeps the summary",
+          "[hostile][cli]") {
+  TemporaryFolder folder("kickscope-hostile-resume");
+  const fs::path run = short_run(folder.path / "run");
+  const std::string summary = ks_test::read_text(run / "summary.json");
+  const Outcome outcome =
+      kickscope(folder.path, "run --resume " + shell_quoted(run.string()) + " --end-time 0.001");
+  INFO(outcome.output);
+  CHECK(outcome.exit_code == 2);
+  CHECK_THAT(outcome.output, Catch::Contains("end_time: expected a time after the checkpoint's"));
+  CHECK(ks_test::read_text(run / "summary.json") == summary);
+}
+
+TEST_CASE("a replay of a run whose series cannot be read fails instead of comparing nothing",
+          "[hostile][replay]") {
+  TemporaryFolder folder("kickscope-hostile-series");
+  const fs::path run = short_run(folder.path / "run");
+  std::ofstream(run / "series.csv", std::ios::trunc) << "garbage\n";
+  const Outcome outcome = kickscope(folder.path, "replay " + shell_quoted(run.string()) + " --from 20 --to 40");
+  INFO(outcome.output);
+  CHECK(outcome.exit_code == 1);
+  CHECK_THAT(outcome.output, !Catch::Contains("all equal"));
+}
