@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -231,8 +232,9 @@ TEST_CASE("killing the process while it writes checkpoints leaves the ring usabl
   ks::Simulation<2> sim(scene);
   sim.step();
   const ks::Checkpoint<2> checkpoint = checkpoint_of(sim);
-  // Children write checkpoints back to back, each killed (SIGKILL) after a different delay: somewhere in
-  // the middle of an HDF5 write, a rename, or between the two.
+  // Children write checkpoints back to back, each killed (SIGKILL) a different delay after its first one
+  // is in place (a write takes as long as the disk's sync): somewhere in the middle of a write, a sync, a
+  // rename, or between them.
   for (int child = 0; child < 8; ++child) {
     const pid_t pid = fork();
     REQUIRE(pid >= 0);
@@ -240,7 +242,11 @@ TEST_CASE("killing the process while it writes checkpoints leaves the ring usabl
       for (std::int64_t k = 0;; ++k)
         ks::write_checkpoint(folder.path / ks::checkpoint_name(100 * child + k % 3), checkpoint);
     }
-    usleep(20000 + 7919 * child);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (!fs::exists(folder.path / ks::checkpoint_name(100 * child)) &&
+           std::chrono::steady_clock::now() < deadline)
+      usleep(200);
+    usleep(7919 * child);
     kill(pid, SIGKILL);
     int status = 0;
     waitpid(pid, &status, 0);
@@ -254,6 +260,7 @@ TEST_CASE("killing the process while it writes checkpoints leaves the ring usabl
   }
   std::vector<std::string> skipped;
   fs::create_directories(folder.path / "run" / "checkpoints");
+  std::ofstream(folder.path / "run" / "scene.json") << scene.resolved.dump();  // the run's scene
   fs::copy_file(files.back(), folder.path / "run" / "checkpoints" / files.back().filename());
   CHECK(ks::newest_usable_checkpoint(folder.path / "run", skipped).filename() == files.back().filename());
 }

@@ -14,6 +14,7 @@
 #include "engine/core/errors.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "io/checkpoint_hdf5.h"
 #include "run/run_case.h"
 #include "support.h"
 #include "sweep/sweep_matrix.h"
@@ -113,6 +114,33 @@ TEST_CASE("a replay region inverted or outside the domain is refused at once", "
     INFO(region << ": " << outcome.output);
     CHECK(outcome.exit_code == 2);
     CHECK_THAT(outcome.output, Catch::Contains("--region: expected min <= max within the domain"));
+  }
+}
+
+TEST_CASE("a full disk leaves no unreadable checkpoint, and the run exits 1 with one line", "[hostile][io]") {
+  TemporaryFolder folder("kickscope-hostile-full");
+  // A file size limit as a full disk: writes past 1.2 MB fail (EFBIG); a checkpoint of the dam break is
+  // 1.3 MB. First the checkpoints meet it, then (checkpoints off) the frames.
+  for (const char* outputs : {"--set output.checkpoint_interval=50 --set output.frame_interval=0",
+                              "--set output.checkpoint_interval=0 --set output.frame_interval=0.001"}) {
+    const fs::path out = folder.path / "run";
+    fs::remove_all(out);
+    const std::string command = "sh -c " + shell_quoted("trap '' XFSZ; ulimit -f 1200; exec " +
+                                                        shell_quoted(KICKSCOPE_BINARY) + " \"$@\"") +
+                                " kickscope run " + shell_quoted(case_path("dam_break")) + " --out " +
+                                shell_quoted(out.string()) + " --end-time 0.3 " + outputs;
+    const fs::path log = folder.path / "console.log";
+    const int status = std::system((command + " > " + shell_quoted(log.string()) + " 2>&1").c_str());
+    const std::string output = ks_test::read_text(log);
+    INFO(outputs << ": " << output);
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 1);
+    CHECK(std::count(output.begin(), output.end(), '\n') == 1);
+    CHECK_THAT(output, Catch::StartsWith("kickscope: error: ") && Catch::Contains("File too large"));
+    for (const fs::path& file : ks::list_checkpoints(out / "checkpoints")) {
+      INFO(file);
+      CHECK_NOTHROW(ks::read_checkpoint<2>(file));
+    }
   }
 }
 

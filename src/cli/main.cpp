@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "check/check.h"
@@ -42,7 +43,10 @@ int exit_code_of(Command&& command) {
     return 2;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "kickscope: error: %s\n", error.what());
-    return 1;
+    // Every output object is closed by now. HDF5 1.10 crashes in its teardown at exit when it holds a
+    // file it failed to close (frames on a full disk), so the error exit skips the libraries' teardown.
+    std::fflush(nullptr);
+    std::_Exit(1);
   }
 }
 
@@ -300,6 +304,7 @@ int main(int argc, char** argv) {
       } else {
         checkpoint = resume;
         out_dir = std::filesystem::path(resume).parent_path().parent_path().string();
+        ks::check_usable_checkpoint(out_dir, checkpoint);
       }
       for (const std::string& why : skipped) std::fprintf(stderr, "kickscope: skipped %s\n", why.c_str());
       std::fprintf(stderr, "kickscope: resuming from %s\n", checkpoint.string().c_str());

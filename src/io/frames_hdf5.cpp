@@ -4,6 +4,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <numeric>
@@ -65,6 +67,7 @@ FrameWriter::FrameWriter(const std::filesystem::path& dir, int dimension, const 
     throw std::invalid_argument(fmt::format("FrameWriter: dimension must be 2 or 3, got {}", dimension));
   }
   try {
+    H5::Exception::dontPrint();  // a failure is reported once, as an IoError, not as HDF5's stack
     file_ = std::make_unique<H5::H5File>(h5_path_.string(), H5F_ACC_TRUNC);
     write_scalar(*file_, "dimension", H5::PredType::NATIVE_INT, dimension_);
     write_string(*file_, "format", std::string(kFormat));
@@ -77,7 +80,15 @@ FrameWriter::FrameWriter(const std::filesystem::path& dir, int dimension, const 
   write_xdmf();
 }
 
-FrameWriter::~FrameWriter() = default;
+FrameWriter::~FrameWriter() {
+  try {
+    file_->close();
+  } catch (const H5::Exception&) {
+    // A file HDF5 failed to close (a full disk) stays open inside HDF5 whatever its handle does: the
+    // handle is let go instead of closing it again, which would print HDF5's complaint on stderr.
+    (void)file_.release();
+  }
+}
 
 void FrameWriter::write(std::int64_t step, double time, std::size_t count, const double* positions,
                         const std::uint32_t* ids, const std::vector<FrameField>& fields) {
@@ -101,8 +112,9 @@ void FrameWriter::write(std::int64_t step, double time, std::size_t count, const
     connectivity = connectivity_dataset(*file_, count);
     file_->flush(H5F_SCOPE_LOCAL);
   } catch (const H5::Exception& e) {
-    throw IoError(
-        fmt::format("{}: cannot write frame of step {}: {}", h5_path_.string(), step, e.getDetailMsg()));
+    const int why = errno;  // the system's reason, which HDF5's message leaves out
+    throw IoError(fmt::format("{}: cannot write frame of step {}: {} ({})", h5_path_.string(), step,
+                              e.getDetailMsg(), std::strerror(why)));
   }
   append_xdmf_grid(frame, time, count, connectivity, fields);
   ++frames_written_;

@@ -2,10 +2,14 @@
 
 #include <fmt/ranges.h>
 
+#include <algorithm>
+#include <charconv>
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 
+#include "io/atomic_file.h"
 #include "io/io_error.h"
 
 namespace ks {
@@ -29,14 +33,24 @@ SeriesWriter::SeriesWriter(const std::filesystem::path& file, std::vector<std::s
                            double last_step)
     : path_(file), value_columns_(columns.size()) {
   columns.emplace_back("state_hash");
-  std::ifstream in(file);
-  std::string header, line, kept;
-  if (!std::getline(in, header) || header != fmt::format("{}", fmt::join(columns, ",")))
+  std::ifstream in(file, std::ios::binary);
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::string header = fmt::format("{}\n", fmt::join(columns, ","));
+  if (!text.starts_with(header))
     throw IoError(fmt::format("{}: no series with this run's columns to continue", path_.string()));
-  kept = header + "\n";
-  while (std::getline(in, line))
-    if (std::stod(line.substr(0, line.find(','))) <= last_step) kept += line + "\n";
-  in.close();
+  std::string kept = header;
+  // Whole lines end in a newline; what follows the last one was cut short by a killed run.
+  for (std::size_t at = header.size(), end; (end = text.find('\n', at)) != std::string::npos; at = end + 1) {
+    const std::string_view line(text.data() + at, end - at);
+    double step = 0.0;
+    const auto [next, error] = std::from_chars(line.data(), line.data() + line.size(), step);
+    const bool whole = error == std::errc() && next != line.data() + line.size() && *next == ',' &&
+                       static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) == value_columns_;
+    if (whole && step > last_step) break;
+    if (!whole)
+      throw IoError(fmt::format("{}: a damaged row before step {}: {}", path_.string(), last_step, line));
+    kept.append(line).push_back('\n');
+  }
   out_.open(file, std::ios::trunc);
   out_ << kept;
   if (!out_) throw IoError(fmt::format("{}: cannot rewrite series file", path_.string()));
@@ -62,6 +76,11 @@ void SeriesWriter::row(const std::vector<double>& values, const std::string& has
 void SeriesWriter::flush() {
   out_.flush();
   if (!out_) throw IoError(fmt::format("{}: cannot flush series file", path_.string()));
+}
+
+void SeriesWriter::sync() {
+  flush();
+  sync_file(path_);
 }
 
 }  // namespace ks

@@ -15,7 +15,8 @@ class SeriesWriter {
   // A name with a comma, quote or newline is a std::invalid_argument.
   SeriesWriter(const std::filesystem::path& file, std::vector<std::string> columns);
   // Continues `file` (a resumed run): it must exist and have this header; rows after `last_step` (the
-  // first column) are dropped, new rows are appended. Throws IoError.
+  // first column) are dropped, and so is a last line cut short by a killed run; new rows are appended.
+  // Throws IoError (also for a damaged row at or before last_step).
   SeriesWriter(const std::filesystem::path& file, std::vector<std::string> columns, double last_step);
   // Flushes, but cannot report a failure: call flush() first where a lost tail matters.
   ~SeriesWriter();
@@ -25,6 +26,8 @@ class SeriesWriter {
   // 16 hex digits of the state hash) is written verbatim.
   void row(const std::vector<double>& values, const std::string& hash_hex);
   void flush();
+  // Flushes and syncs the file to the disk (a checkpoint is written only once the rows before it are).
+  void sync();
 
  private:
   std::filesystem::path path_;

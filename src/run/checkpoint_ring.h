@@ -27,10 +27,13 @@ class CheckpointRing {
     ring_ = list_checkpoints(dir_);
   }
 
-  void after_step(const Simulation<Dim>& sim, const nlohmann::json& scene, const ProbeSet<Dim>* probes) {
-    // A state reached by steps cut to land on the end time is off the path of a longer run: resuming
-    // from it with a later --end-time would not give the straight run.
-    if (interval_ == 0 || sim.clock().step % interval_ != 0 || sim.last_step_cut_for_end_time()) return;
+  // Whether the step just taken gets a checkpoint. A state reached by steps cut to land on the end time is
+  // off the path of a longer run: resuming from it with a later --end-time would not give the straight run.
+  bool due(const Simulation<Dim>& sim) const {
+    return interval_ > 0 && sim.clock().step % interval_ == 0 && !sim.last_step_cut_for_end_time();
+  }
+  // Writes the checkpoint of the step just taken and drops the oldest beyond the ring's size.
+  void write(const Simulation<Dim>& sim, const nlohmann::json& scene, const ProbeSet<Dim>* probes) {
     const Checkpoint<Dim> checkpoint{
         sim.particles(), sim.clock(),       sim.dissipated_energy(),
         initial_energy_, sim.resorts(),     hash_hex(sim.state_hash()),

@@ -1,8 +1,13 @@
 #include "run/event_file.h"
 
+#include <fmt/format.h>
+
 #include <cstdio>
+#include <iterator>
 #include <string>
 
+#include "engine/core/json_input.h"
+#include "io/atomic_file.h"
 #include "io/io_error.h"
 
 namespace ks {
@@ -10,11 +15,19 @@ namespace ks {
 EventFile::EventFile(const std::filesystem::path& file, std::optional<std::int64_t> last_step) : path_(file) {
   std::string text;
   if (last_step) {
-    std::ifstream in(file);
-    for (std::string line; std::getline(in, line);) {
-      Event event = Event::from_json(nlohmann::json::parse(line));
-      if (event.step > *last_step) continue;
-      kept_.push_back(std::move(event));
+    std::ifstream in(file, std::ios::binary);
+    const std::string earlier{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    // Whole lines end in a newline; what follows the last one was cut short by a killed run.
+    for (std::size_t at = 0, end; (end = earlier.find('\n', at)) != std::string::npos; at = end + 1) {
+      const std::string line = earlier.substr(at, end - at);
+      try {
+        Event event =
+            Event::from_json(parse_json(line, fmt::format("{} line {}", file.string(), kept_.size())));
+        if (event.step > *last_step) break;
+        kept_.push_back(std::move(event));
+      } catch (const std::exception& error) {
+        throw IoError(fmt::format("cannot continue {}: {}", file.string(), error.what()));
+      }
       text += line + '\n';
     }
   }
@@ -34,6 +47,12 @@ void EventFile::write_new(const EventLog& log, bool progress_shown) {
   }
   out_.flush();
   if (!out_) throw IoError("cannot write " + path_.string());
+}
+
+void EventFile::sync() {
+  out_.flush();
+  if (!out_) throw IoError("cannot write " + path_.string());
+  sync_file(path_);
 }
 
 }  // namespace ks

@@ -13,12 +13,15 @@ namespace ks {
 
 class EventFile {
  public:
-  // Starts the file, or, resuming after `last_step`, keeps the events up to that step (kept()).
+  // Starts the file, or, resuming after `last_step`, keeps the events up to that step (kept()); a last
+  // line cut short by a killed run is dropped. Throws IoError.
   EventFile(const std::filesystem::path& file, std::optional<std::int64_t> last_step);
   const std::vector<Event>& kept() const { return kept_; }
   // Writes the log's events not written yet; prints a line for each kick and fatal event to stderr
   // (clearing the progress line first when it is shown). Throws IoError.
   void write_new(const EventLog& log, bool progress_shown);
+  // Syncs the file to the disk (a checkpoint is written only once the events before it are).
+  void sync();
 
  private:
   std::filesystem::path path_;

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "engine/core/errors.h"
+#include "engine/core/json_input.h"
 #include "engine/core/warning.h"
 #include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
@@ -140,6 +141,7 @@ class CaseRun {
   // new ones, as a replay does); its frames go to a file of their own (the first run's stay as they were).
   void open_outputs() {
     std::filesystem::create_directories(options_.out_dir);
+    if (!start_.resumed_at()) write_json_file(options_.out_dir / "scene.json", scene_.resolved);
     std::vector<std::string> columns = kSeriesColumns;
     if (sim_.model().implicit()) columns.insert(columns.end(), kImplicitColumns.begin(), kImplicitColumns.end());
     if (probes_)
@@ -199,17 +201,23 @@ class CaseRun {
         measures.state_unusable || (!measures.blow_up_reason.empty() && policy != RunPolicy::continue_run);
     const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes_ && probes_->kicked();
     if (probes_) events_->write_new(probes_->log(), options_.progress);
-    checkpoints_->after_step(sim_, scene_.resolved, probes_.get());
-    const bool kick_found = probes_ && probes_->kicks() > kicks_seen_;
-    if (kick_found) {
-      kicks_seen_ = probes_->kicks();
-      checkpoints_->pin_newest();
-    }
     const bool failed = !sim_.failure().empty();
     const bool ending = blew_up || stop_for_kick || failed;
     if (ending || sim_.clock().step % scene_.output.series_interval == 0 || sim_.reached_end_time() ||
         sim_.clock().step == options_.end_step)
       write_series_row();
+    if (checkpoints_->due(sim_)) {
+      // The series and events up to the checkpoint's step are on the disk before it is: a resume from it
+      // finds them whole.
+      series_->sync();
+      events_->sync();
+      checkpoints_->write(sim_, scene_.resolved, probes_.get());
+    }
+    const bool kick_found = probes_ && probes_->kicks() > kicks_seen_;
+    if (kick_found) {
+      kicks_seen_ = probes_->kicks();
+      checkpoints_->pin_newest();
+    }
     // A frame at every kick's step too, for the kick pictures of `kickscope render`.
     const bool frame_due = scene_.output.frame_interval > 0.0 &&
                            (sim_.clock().time >= next_frame_time_ * (1.0 - 1e-12) || ending);
@@ -295,7 +303,33 @@ class CaseRun {
   std::string status_ = "completed", reason_;
 };
 
+// A scene as a resume compares it: without the keys a resume may change.
+nlohmann::json resumable_part(nlohmann::json scene) {
+  if (scene.is_object()) {
+    scene.erase("end_time");
+    if (scene.contains("probes") && scene["probes"].is_object()) scene["probes"].erase("policy");
+  }
+  return scene;
+}
+
 }  // namespace
+
+void check_usable_checkpoint(const std::filesystem::path& run_dir, const std::filesystem::path& checkpoint) {
+  const nlohmann::json scene = checkpoint_scene(checkpoint);
+  nlohmann::json run_scene;
+  try {
+    run_scene = read_json_file(run_dir / "scene.json");
+  } catch (const SceneError& error) {
+    throw CheckpointError(
+        fmt::format("{}: cannot tell the run's scene: {}", checkpoint.string(), error.what()));
+  }
+  if (resumable_part(scene) != resumable_part(run_scene)) {
+    const nlohmann::json patch = nlohmann::json::diff(resumable_part(run_scene), resumable_part(scene));
+    throw CheckpointError(fmt::format("{}: a checkpoint of another scene than the run's ({}; first at {})",
+                                      checkpoint.string(), (run_dir / "scene.json").string(),
+                                      patch.empty() ? "" : patch.front().value("path", "")));
+  }
+}
 
 std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_dir,
                                                std::vector<std::string>& skipped, std::int64_t at_most) {
@@ -303,12 +337,9 @@ std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_
   for (auto file = files.rbegin(); file != files.rend(); ++file) {
     if (checkpoint_step(*file) > at_most) continue;
     try {
-      if (checkpoint_dimension(*file) == 3)
-        read_checkpoint<3>(*file);
-      else
-        read_checkpoint<2>(*file);
+      check_usable_checkpoint(run_dir, *file);
       return *file;
-    } catch (const IoError& error) {
+    } catch (const std::exception& error) {  // any failure to read one is a reason to try the one before
       skipped.push_back(error.what());
     }
   }

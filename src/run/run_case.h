@@ -44,9 +44,14 @@ struct ExtraObserver {
 template <int Dim>
 RunOutcome run_scene(const Scene& scene, const RunOptions& options, const ExtraObserver<Dim>& extra);
 
-// The newest checkpoint of DIR/checkpoints at or before step `at_most` that reads back whole; those
-// skipped on the way (corrupt or truncated) are named in `skipped`. Throws IoError when there is none: a
-// resume or a replay never starts over.
+// Throws CheckpointError unless `checkpoint` reads back whole (its digest, its particles' state hash) and
+// holds the scene of the run in `run_dir` (its scene.json, written when the run started; end_time and
+// probes.policy aside, which a resume may change).
+void check_usable_checkpoint(const std::filesystem::path& run_dir, const std::filesystem::path& checkpoint);
+// The newest checkpoint of DIR/checkpoints at or before step `at_most` that check_usable_checkpoint
+// accepts; those skipped on the way (corrupt, truncated, unreadable for any reason, or of another scene)
+// are named in `skipped`. Throws CheckpointError when there is none: a resume or a replay never starts
+// over.
 std::filesystem::path newest_usable_checkpoint(
     const std::filesystem::path& run_dir, std::vector<std::string>& skipped,
     std::int64_t at_most = std::numeric_limits<std::int64_t>::max());
