@@ -41,3 +41,22 @@ catch_discover_tests(kickscope_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=pas
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME "the layers include only the layers below them"
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})
+
+# Hostile input and faults, bounded in time: each fuzz target mutates its seeds for this many seconds, the
+# fault test kills and resumes runs for this many.
+set(KICKSCOPE_FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs in the test suite")
+set(KICKSCOPE_FAULT_SECONDS 45 CACHE STRING "seconds the kill-and-resume test starts new cycles for")
+add_executable(kickscope_fuzz fuzz/fuzz_inputs.cpp)
+target_link_libraries(kickscope_fuzz PRIVATE kickscope_run kickscope_check)
+target_compile_definitions(kickscope_fuzz PRIVATE KICKSCOPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+foreach(target scene set matrix expectation checkpoint)
+  add_test(NAME "fuzzed ${target} inputs are run or refused, never a crash, a hang or an unbounded allocation"
+           COMMAND kickscope_fuzz ${target} ${KICKSCOPE_FUZZ_SECONDS})
+  set_tests_properties("fuzzed ${target} inputs are run or refused, never a crash, a hang or an unbounded allocation"
+                       PROPERTIES TIMEOUT 180 ENVIRONMENT "OMP_WAIT_POLICY=passive;OMP_NUM_THREADS=1")
+endforeach()
+add_test(NAME "a run killed at random moments and resumed ends with the straight run's hash, series and events"
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fault/kill_resume.py $<TARGET_FILE:kickscope>
+                 ${PROJECT_SOURCE_DIR} ${KICKSCOPE_FAULT_SECONDS})
+set_tests_properties("a run killed at random moments and resumed ends with the straight run's hash, series and events"
+                     PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive" COST 1000)  # started first
