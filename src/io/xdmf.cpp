@@ -2,10 +2,9 @@
 
 #include <fmt/format.h>
 
-#include <fstream>
-#include <system_error>
 
-#include "io/io_error.h"
+#include "io/atomic_file.h"
+
 
 namespace ks::xdmf {
 namespace {
@@ -79,18 +78,7 @@ std::string temporal_document(std::string_view name, const std::string& grids) {
 }
 
 void write_document(const std::filesystem::path& file, const std::string& text) {
-  std::filesystem::path temporary = file;
-  temporary += ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) throw IoError(fmt::format("{}: cannot write the XDMF index", temporary.string()));
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, file, error);
-  if (error)
-    throw IoError(fmt::format("{}: cannot replace the XDMF index: {}", file.string(), error.message()));
+  write_file_atomically(file, text);
 }
 
 }  // namespace ks::xdmf

@@ -43,7 +43,7 @@ std::string time_tag(double time);
 // The whole document around `grids`: one temporal collection named `name`.
 std::string temporal_document(std::string_view name, const std::string& grids);
 
-// Writes `text` to `file` through a temporary file and a rename, so a reader never sees part of it. Throws
+// Writes `text` to `file` whole or not at all (io/atomic_file.h), so a reader never sees part of it. Throws
 // IoError.
 void write_document(const std::filesystem::path& file, const std::string& text);
 
