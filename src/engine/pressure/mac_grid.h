@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "engine/core/index_box.h"
 #include "engine/core/types.h"
 
 namespace ks {
@@ -75,8 +76,7 @@ class MacGrid {
     for (int a = 0; a < Dim; ++a) {
       IVec<Dim> lo = IVec<Dim>::Constant(-1), hi = cells_;
       lo[a] = hi[a] = 0;
-      IVec<Dim> c = lo;
-      while (true) {
+      for_each_index_in_box(lo, hi, [&](const IVec<Dim>& c) {
         for (const bool lower : {true, false}) {
           IVec<Dim> ghost = c, first = c, second = c;
           ghost[a] = lower ? -1 : cells_[a];
@@ -84,23 +84,14 @@ class MacGrid {
           second[a] = lower ? 1 : cells_[a] - 2;
           field[cell(ghost)] = 2.0 * field[cell(first)] - field[cell(second)];
         }
-        int d = 0;
-        while (d < Dim && ++c[d] > hi[d]) c[d] = lo[d], ++d;
-        if (d == Dim) break;
-      }
+      });
     }
   }
 
   // f(c) for every interior cell, x fastest.
   template <class F>
   void for_each_interior_cell(F&& f) const {
-    IVec<Dim> c = IVec<Dim>::Zero();
-    while (true) {
-      f(static_cast<const IVec<Dim>&>(c));
-      int d = 0;
-      while (d < Dim && ++c[d] >= cells_[d]) c[d] = 0, ++d;
-      if (d == Dim) return;
-    }
+    for_each_index_in_box<Dim>(IVec<Dim>::Zero(), cells_ - IVec<Dim>::Ones(), f);
   }
 
  private:

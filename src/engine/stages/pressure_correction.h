@@ -10,22 +10,17 @@
 // conditions follow as a stage of their own.
 #include <cstdint>
 
+#include "engine/core/index_box.h"
 #include "engine/simulation/model.h"
 
 namespace ks {
 
 namespace detail {
 
-// Calls f(node) for every node of the grid, x fastest.
+// Calls f(node) for every physical node of the grid, x fastest.
 template <int Dim, class F>
 void for_each_node(const Grid<Dim>& grid, F&& f) {
-  IVec<Dim> node = IVec<Dim>::Zero();
-  while (true) {
-    f(static_cast<const IVec<Dim>&>(node));
-    int d = 0;
-    while (d < Dim && ++node[d] > grid.cells[d]) node[d] = 0, ++d;
-    if (d == Dim) return;
-  }
+  for_each_index_in_box<Dim>(IVec<Dim>::Zero(), grid.cells, f);
 }
 
 // The mean correction along axis a of the faces of axis a through `node` with liquid on a side, or false.

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "engine/core/index_box.h"
 #include "engine/simulation/model.h"
 
 namespace ks {
@@ -48,10 +49,9 @@ void face_velocities(Model<Dim>& model) {
   PressureFields<Dim>& f = *model.pressure_fields;
   const Grid<Dim>& grid = model.grid;
   for (int a = 0; a < Dim; ++a) {
-    IVec<Dim> lo = IVec<Dim>::Zero(), hi = f.grid.cells() - IVec<Dim>::Ones();
+    IVec<Dim> hi = f.grid.cells() - IVec<Dim>::Ones();
     hi[a] = f.grid.cells()[a];
-    IVec<Dim> c = lo;
-    while (true) {
+    for_each_index_in_box<Dim>(IVec<Dim>::Zero(), hi, [&](const IVec<Dim>& c) {
       double momentum = 0.0, mass = 0.0;
       for (int k = 0; k < (1 << (Dim - 1)); ++k) {  // the corners: the node c plus 0/1 along the other axes
         IVec<Dim> node = c;
@@ -62,10 +62,7 @@ void face_velocities(Model<Dim>& model) {
         mass += grid.mass[i];
       }
       f.face_velocity[a][f.grid.face(a, c)] = f.grid.is_wall_face(a, c) || mass <= 0.0 ? 0.0 : momentum / mass;
-      int d = 0;
-      while (d < Dim && ++c[d] > hi[d]) c[d] = lo[d], ++d;
-      if (d == Dim) break;
-    }
+    });
   }
 }
 
@@ -73,19 +70,14 @@ void face_velocities(Model<Dim>& model) {
 template <int Dim, class F>
 void for_each_inner_face(const MacGrid<Dim>& grid, F&& f) {
   for (int a = 0; a < Dim; ++a) {
-    IVec<Dim> c = IVec<Dim>::Zero(), lo = IVec<Dim>::Zero(), hi = grid.cells() - IVec<Dim>::Ones();
+    IVec<Dim> lo = IVec<Dim>::Zero(), hi = grid.cells() - IVec<Dim>::Ones();
     lo[a] = 1;
     hi[a] = grid.cells()[a] - 1;
-    c = lo;
-    if ((hi - lo).minCoeff() < 0) continue;
-    while (true) {
+    for_each_index_in_box(lo, hi, [&](const IVec<Dim>& c) {
       IVec<Dim> below = c;
       --below[a];
       f(a, grid.face(a, c), grid.cell(below), grid.cell(c));
-      int d = 0;
-      while (d < Dim && ++c[d] > hi[d]) c[d] = lo[d], ++d;
-      if (d == Dim) break;
-    }
+    });
   }
 }
 
