@@ -3,14 +3,18 @@
 //   build/bin/kickscope_probe_bench [--steps N] [--repeats R] [--set a.b=v ...]
 //     wall time per step over N steps, with no probes, the default set, and each probe alone, on 1 and 2
 //     threads (median of R repeats);
-//   build/bin/kickscope_probe_bench --full [--repeats R]
-//     the whole reference case as `kickscope run` does it (series, events, frames), with and without
-//     probes, alternating, on 1 and 2 threads (median wall seconds of R runs each).
+//   build/bin/kickscope_probe_bench --full [--repeats R] [--set a.b=v ...]
+//     1 s of the reference case as `kickscope run` does it (probes, series every step, frames,
+//     checkpoints) against the lean run (no probes, frames or checkpoints, a row every 1000 steps),
+//     alternating, on 1 and 2 threads: the median wall seconds of R runs each, their ratio, and where the
+//     full run's time went (summary.json's wall_seconds_by_part).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,26 +42,56 @@ double step_microseconds(const ks::Scene& scene, int threads, int warmup, int st
   return 1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / steps;
 }
 
+// Median of each part of wall_seconds_by_part over `runs` (the probes by name flattened as probe.NAME).
+std::map<std::string, double> median_parts(const std::vector<nlohmann::json>& runs) {
+  std::map<std::string, std::vector<double>> values;
+  for (const nlohmann::json& parts : runs)
+    for (const auto& [part, seconds] : parts.items()) {
+      if (seconds.is_object())
+        for (const auto& [probe, probe_seconds] : seconds.items())
+          values["probe." + probe].push_back(probe_seconds.get<double>());
+      else
+        values[part].push_back(seconds.get<double>());
+    }
+  std::map<std::string, double> medians;
+  for (const auto& [part, list] : values) medians[part] = ks_bench::median(list);
+  return medians;
+}
+
 int full_runs(const ks_bench::Options& options) {
   const std::string case_file = std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json";
   const std::filesystem::path out = std::filesystem::temp_directory_path() / "kickscope-probe-bench";
+  // As users run it: the case's probes, series, frames and checkpoints. Lean: the engine alone, with a
+  // sparse series.
+  const std::vector<std::string> lean = {"probes.enabled=false", "output.frame_interval=0",
+                                         "output.checkpoint_interval=0", "output.series_interval=1000"};
+  std::vector<std::string> base = {"end_time=1"};
+  base.insert(base.end(), options.overrides.begin(), options.overrides.end());
   fmt::print(
-      "kickscope probe cost, the whole reference case (cases/dam_break.json) as kickscope run does it, "
-      "median of {}\n{:<10} {:>16} {:>18} {:>8}\n",
-      options.repeats, "threads", "no probes, s", "default probes, s", "cost");
+      "kickscope instrumentation cost: cases/dam_break.json{} as kickscope run does it (probes, series every "
+      "step, frames, checkpoints) against the lean run ({}), alternated, median of {}\n",
+      fmt::format("{}", fmt::join(base, " ")), fmt::join(lean, " "), options.repeats);
   for (const int threads : {1, 2}) {
-    std::vector<double> bare, probed;
+    std::vector<double> lean_wall, full_wall;
+    std::vector<nlohmann::json> parts;
     for (int r = 0; r < options.repeats; ++r)
-      for (const bool on : {false, true}) {
-        std::vector<std::string> overrides = options.overrides;
-        overrides.push_back(on ? "probes.enabled=true" : "probes.enabled=false");
+      for (const bool full : {false, true}) {
+        std::vector<std::string> overrides = base;
+        if (!full) overrides.insert(overrides.end(), lean.begin(), lean.end());
         const ks::Scene scene = ks::load_scene(case_file, overrides);
-        const double wall = ks::run_case(scene, {.out_dir = out, .case_name = case_file, .threads = threads})
-                                .summary["wall_seconds"];
-        (on ? probed : bare).push_back(wall);
+        std::filesystem::remove_all(out);
+        const nlohmann::json summary =
+            ks::run_case(scene, {.out_dir = out, .case_name = case_file, .threads = threads}).summary;
+        (full ? full_wall : lean_wall).push_back(summary["wall_seconds"]);
+        if (full) parts.push_back(summary["wall_seconds_by_part"]);
       }
-    const double b = ks_bench::median(bare), p = ks_bench::median(probed);
-    fmt::print("{:<10} {:>16.2f} {:>18.2f} {:>+7.1f}%\n", threads, b, p, 100.0 * (p / b - 1.0));
+    const double l = ks_bench::median(lean_wall), f = ks_bench::median(full_wall);
+    fmt::print(
+        "\n{} thread(s): lean {:.2f} s, as run {:.2f} s: as run / lean speed {:.3f} ({:+.1f} % time)\n",
+        threads, l, f, l / f, 100.0 * (f / l - 1.0));
+    fmt::print("  {:<28} {:>9} {:>9}\n", "part of the run as run", "s", "of lean");
+    for (const auto& [part, seconds] : median_parts(parts))
+      fmt::print("  {:<28} {:>9.3f} {:>8.1f}%\n", part, seconds, 100.0 * seconds / l);
   }
   std::filesystem::remove_all(out);
   return 0;

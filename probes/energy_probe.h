@@ -49,8 +49,9 @@ class EnergyProbe final : public Probe<Dim> {
 
   void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     if (stage == StepPoint::after_grid_update) {  // the measures are still the start of the step's
-      residual_transfers_ += grid_kinetic_energy(sim, sim.grid().velocity) - sim.measures().kinetic_energy;
-      updated_grid_kinetic_ = grid_kinetic_energy(sim, sim.grid().velocity_new);
+      const auto [grid_kinetic, updated_grid_kinetic] = grid_kinetic_energies(sim);
+      residual_transfers_ += grid_kinetic - sim.measures().kinetic_energy;
+      updated_grid_kinetic_ = updated_grid_kinetic;
       return;
     }
     if (updated_grid_kinetic_) residual_transfers_ += sim.measures().kinetic_energy - *updated_grid_kinetic_;
@@ -91,27 +92,37 @@ class EnergyProbe final : public Probe<Dim> {
  private:
   // sum 1/2 m_i |v_i|^2 over the nodes the particles touched this step (the others hold no mass), each
   // node by the domain's share of it: a wall node holds its own mirror image too (boundary/symmetry_planes.h:
-  // its mass doubles), so half of it is the domain's, a quarter of a corner node.
-  // Rows of nodes (slabs across the last axis) in parallel, combined in row order: the same value for any
-  // thread count (twice a step, serial it took ~3 % of a two-thread run).
-  double grid_kinetic_energy(const Simulation<Dim>& sim, const std::vector<Vec<Dim>>& velocity) {
+  // its mass doubles), so half of it is the domain's, a quarter of a corner node. For v_i = p_i / m_i and
+  // for v_i^{n+1}, in one pass over the nodes.
+  // Rows of nodes (slabs across the last axis) in parallel, combined in row order: the same values for any
+  // thread count.
+  std::pair<double, double> grid_kinetic_energies(const Simulation<Dim>& sim) {
     const Grid<Dim>& grid = sim.grid();
     const PhysicalRows<Dim> rows(sim.active_nodes(), grid.cells);
-    row_sums_.assign(rows.count, 0.0);
+    row_sums_.assign(rows.count, {0.0, 0.0});
 #pragma omp parallel for schedule(static)
     for (int r = 0; r < rows.count; ++r) {
-      double& energy = row_sums_[r];
-      for_each_physical_node(rows.row(r), grid.cells, [&](const IVec<Dim>& node) {
-        double share = 1.0;
-        for (int d = 0; d < Dim; ++d)
-          if (node[d] == 0 || node[d] == grid.cells[d]) share *= 0.5;
-        const int i = grid.index(node);
-        energy += 0.5 * share * grid.mass[i] * velocity[i].squaredNorm();
+      double energy = 0.0, updated_energy = 0.0;  // locals: the loads below cannot alias them
+      const double* const mass = grid.mass.data();
+      const Vec<Dim>* const velocity = grid.velocity.data();
+      const Vec<Dim>* const velocity_new = grid.velocity_new.data();
+      for_each_physical_x_run(rows.row(r), grid, [&](int first, const IVec<Dim>& node, int count) {
+        double run_share = 1.0;  // of the run's axes but x
+        for (int d = 1; d < Dim; ++d)
+          if (node[d] == 0 || node[d] == grid.cells[d]) run_share *= 0.5;
+        for (int k = 0; k < count; ++k) {
+          const int x = node[0] + k, i = first + k;
+          const double share = x == 0 || x == grid.cells[0] ? 0.5 * run_share : run_share;
+          const double half_m = 0.5 * share * mass[i];
+          energy += half_m * velocity[i].squaredNorm();
+          updated_energy += half_m * velocity_new[i].squaredNorm();
+        }
       });
+      row_sums_[r] = {energy, updated_energy};
     }
-    double energy = 0.0;
-    for (const double row : row_sums_) energy += row;
-    return energy;
+    std::pair<double, double> energies{0.0, 0.0};
+    for (const auto& [row, updated_row] : row_sums_) energies.first += row, energies.second += updated_row;
+    return energies;
   }
 
   // Keeps the window's minimum at the front: a deque of increasing values (amortised O(1) per step).
@@ -125,8 +136,8 @@ class EnergyProbe final : public Probe<Dim> {
   double initial_, scale_;
   double residual_ = 0.0, rise_ = 0.0;
   double residual_transfers_ = 0.0;
-  std::optional<double> updated_grid_kinetic_;  // K_grid(v^{n+1}) of the step in progress
-  std::vector<double> row_sums_;                // grid_kinetic_energy's, kept between calls
+  std::optional<double> updated_grid_kinetic_;       // K_grid(v^{n+1}) of the step in progress
+  std::vector<std::pair<double, double>> row_sums_;  // grid_kinetic_energies', kept between calls
   std::deque<std::pair<std::int64_t, double>> window_;
   Alarm alarm_;
 };

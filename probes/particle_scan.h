@@ -179,7 +179,9 @@ class ParticleScan {
     for (const Vec<Dim>& x : sim.particles().position) {
       bool near = false;
       for (int d = 0; d < Dim; ++d) {
-        const double offset = x[d] * inv_h - std::floor(x[d] * inv_h);
+        const double xc = x[d] * inv_h;
+        if (!(std::abs(xc) < 1e9)) continue;  // a blown-up particle is on no line (and fast_floor's range)
+        const double offset = xc - fast_floor(xc);
         near |= offset < tolerance || offset > 1.0 - tolerance;
       }
       count += near;

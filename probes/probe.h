@@ -139,6 +139,19 @@ void for_each_physical_node(const NodeRange<Dim>& range, const IVec<Dim>& cells,
   }
 }
 
+// Calls f(i, node, count) for every run of physical nodes of `range` along x (no ghosts): the run starts at
+// node `node` (linear index i of `grid`) and holds `count` nodes, i .. i + count - 1; the runs come in the
+// order of for_each_physical_node, so a sum over them adds the nodes in its order.
+template <int Dim, class F>
+void for_each_physical_x_run(const NodeRange<Dim>& range, const Grid<Dim>& grid, F&& f) {
+  NodeRange<Dim> rows = range;
+  rows.lo[0] = std::max(range.lo[0], 0);
+  rows.hi[0] = rows.lo[0];
+  const int count = std::min(range.hi[0], grid.cells[0]) - rows.lo[0] + 1;
+  if (count <= 0) return;
+  for_each_physical_node(rows, grid.cells, [&](const IVec<Dim>& node) { f(grid.index(node), node, count); });
+}
+
 // The physical rows of `range` (slabs across the last axis, ghosts left out): how many, and row r as a
 // range of its own, for probes that reduce over the nodes row by row in parallel and combine the rows in
 // order (the same value for any thread count).

@@ -5,6 +5,7 @@
 #include <map>
 #include <memory>
 
+#include "engine/core/stopwatch.h"
 #include "probes/cfl_probe.h"
 #include "probes/energy_probe.h"
 #include "probes/f_condition_probe.h"
@@ -72,13 +73,34 @@ class ProbeSet final : public StageObserver<Dim> {
     return false;
   }
   void at_point(StepPoint stage, const Simulation<Dim>& sim) override {
-    if (stage == StepPoint::end_of_step) scan_->update(sim);
-    for (const auto& probe : probes_)
-      if (probe->watches(stage)) probe->observe(stage, sim, log_);
+    seconds_.resize(probes_.size());
     if (stage == StepPoint::end_of_step) {
+      const Stopwatch watch;
+      scan_->update(sim);
+      scan_seconds_ += watch.seconds();
+    }
+    for (std::size_t k = 0; k < probes_.size(); ++k)
+      if (probes_[k]->watches(stage)) {
+        const Stopwatch watch;
+        probes_[k]->observe(stage, sim, log_);
+        seconds_[k] += watch.seconds();
+      }
+    if (stage == StepPoint::end_of_step) {
+      const Stopwatch watch;
       if (detector_) detector_->observe(sim, log_, step_first_event_);
+      detector_seconds_ += watch.seconds();
       step_first_event_ = log_.size();
     }
+  }
+
+  // The wall seconds each took in this run so far: the shared particle scan ("particle_scan"), each
+  // probe by its name, the kick detector ("kick_detector").
+  std::map<std::string, double> seconds_by_probe() const {
+    std::map<std::string, double> seconds = {{"particle_scan", scan_seconds_}};
+    for (std::size_t k = 0; k < probes_.size(); ++k)
+      seconds[probes_[k]->name()] = k < seconds_.size() ? seconds_[k] : 0.0;
+    if (detector_) seconds["kick_detector"] = detector_seconds_;
+    return seconds;
   }
 
   // Series columns "probe.value", and this step's values in the same order.
@@ -142,6 +164,8 @@ class ProbeSet final : public StageObserver<Dim> {
   EnergyProbe<Dim>* energy_ = nullptr;
   EventLog log_;
   std::size_t step_first_event_ = 0;
+  std::vector<double> seconds_;  // probes_[k]'s
+  double scan_seconds_ = 0.0, detector_seconds_ = 0.0;
 };
 
 }  // namespace ks

@@ -36,16 +36,21 @@ class SmallMassProbe final : public Probe<Dim> {
 #pragma omp parallel for schedule(static)
     for (int r = 0; r < rows.count; ++r) {
       Row& row = rows_[r];
-      for_each_physical_node(rows.row(r), grid.cells, [&](const IVec<Dim>& node) {
-        const int i = grid.index(node);
-        const double m = grid.mass[i];
-        if (!(m > 0.0 && m < limit)) return;
-        const double f = grid.force[i].norm();
-        if (f == 0.0) return;
-        ++row.count;
-        row.min_mass = std::min(row.min_mass, m);
-        const double a = m >= applied_from ? f / m : 0.0;
-        if (a > row.max_acceleration) row.max_acceleration = a, row.worst = node, row.worst_mass = m;
+      const double* const mass = grid.mass.data();
+      for_each_physical_x_run(rows.row(r), grid, [&](int first, const IVec<Dim>& node, int count) {
+        for (int k = 0; k < count; ++k) {
+          const double m = mass[first + k];
+          if (!(m > 0.0 && m < limit)) continue;  // most nodes: full or empty
+          const double f = grid.force[first + k].norm();
+          if (f == 0.0) continue;
+          ++row.count;
+          row.min_mass = std::min(row.min_mass, m);
+          const double a = m >= applied_from ? f / m : 0.0;
+          if (a > row.max_acceleration) {
+            row.max_acceleration = a, row.worst = node, row.worst_mass = m;
+            row.worst[0] += k;
+          }
+        }
       });
     }
     Row all;

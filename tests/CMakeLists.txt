@@ -29,6 +29,7 @@ add_executable(kickscope_tests
   test_implicit_pressure.cpp
   test_hostile_input.cpp
   test_checkpoint_integrity.cpp
+  test_background_writer.cpp
 )
 target_link_libraries(kickscope_tests PRIVATE kickscope_run kickscope_replay kickscope_reports kickscope_sweep kickscope_check
                       Catch2::Catch2)

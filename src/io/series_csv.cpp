@@ -9,7 +9,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "io/atomic_file.h"
 #include "io/io_error.h"
 
 namespace ks {
@@ -76,11 +75,6 @@ void SeriesWriter::row(const std::vector<double>& values, const std::string& has
 void SeriesWriter::flush() {
   out_.flush();
   if (!out_) throw IoError(fmt::format("{}: cannot flush series file", path_.string()));
-}
-
-void SeriesWriter::sync() {
-  flush();
-  sync_file(path_);
 }
 
 }  // namespace ks

@@ -26,8 +26,9 @@ class SeriesWriter {
   // 16 hex digits of the state hash) is written verbatim.
   void row(const std::vector<double>& values, const std::string& hash_hex);
   void flush();
-  // Flushes and syncs the file to the disk (a checkpoint is written only once the rows before it are).
-  void sync();
+  // The file (a checkpoint is written only once the rows before it are flushed and synced to the disk:
+  // io/atomic_file.h's sync_file).
+  const std::filesystem::path& path() const { return path_; }
 
  private:
   std::filesystem::path path_;

@@ -34,17 +34,20 @@ class CheckpointRing {
   bool due(const Simulation<Dim>& sim) const {
     return interval_ > 0 && sim.clock().step % interval_ == 0 && !sim.last_step_cut_for_end_time();
   }
-  // Writes the checkpoint of the step just taken and drops the oldest beyond the ring's size.
-  void write(const Simulation<Dim>& sim, const nlohmann::json& scene, const ProbeSet<Dim>* probes) {
-    const Checkpoint<Dim> checkpoint{
-        sim.particles(), sim.clock(),       sim.dissipated_energy(),
-        initial_energy_, sim.resorts(),     hash_hex(sim.state_hash()),
-        scene,           KICKSCOPE_VERSION, probes ? probes->save() : ObserverMemory{}};
-    const std::filesystem::path file = dir_ / checkpoint_name(sim.clock().step);
+  // The checkpoint of the step just taken: a copy of the state and of what the probes remember.
+  Checkpoint<Dim> snapshot(const Simulation<Dim>& sim, const nlohmann::json& scene,
+                           const ProbeSet<Dim>* probes) const {
+    return {sim.particles(), sim.clock(),       sim.dissipated_energy(),
+            initial_energy_, sim.resorts(),     hash_hex(sim.state_hash()),
+            scene,           KICKSCOPE_VERSION, probes ? probes->save() : ObserverMemory{}};
+  }
+  // Writes a snapshot and drops the oldest checkpoint beyond the ring's size.
+  void write(const Checkpoint<Dim>& checkpoint) {
+    const std::filesystem::path file = dir_ / checkpoint_name(checkpoint.clock.step);
     write_checkpoint(file, checkpoint);
     write_checkpoint_xdmf(file, checkpoint);
-    logger().debug("checkpoint {} written (step {}, t = {:.6g} s)", file.string(), sim.clock().step,
-                   sim.clock().time);
+    logger().debug("checkpoint {} written (step {}, t = {:.6g} s)", file.string(), checkpoint.clock.step,
+                   checkpoint.clock.time);
     if (std::find(ring_.begin(), ring_.end(), file) == ring_.end()) ring_.push_back(file);
     ++written_;
     while (static_cast<int>(ring_.size()) > kept_) {

@@ -6,7 +6,6 @@
 #include <string>
 
 #include "engine/core/json_input.h"
-#include "io/atomic_file.h"
 #include "io/io_error.h"
 
 namespace ks {
@@ -40,12 +39,6 @@ void EventFile::write_new(const EventLog& log) {
   for (; written_ < log.size(); ++written_) out_ << log.events()[written_].to_json().dump() << '\n';
   out_.flush();
   if (!out_) throw IoError("cannot write " + path_.string());
-}
-
-void EventFile::sync() {
-  out_.flush();
-  if (!out_) throw IoError("cannot write " + path_.string());
-  sync_file(path_);
 }
 
 }  // namespace ks

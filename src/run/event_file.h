@@ -19,8 +19,8 @@ class EventFile {
   const std::vector<Event>& kept() const { return kept_; }
   // Writes the log's events not written yet (their log lines are EventLines'). Throws IoError.
   void write_new(const EventLog& log);
-  // Syncs the file to the disk (a checkpoint is written only once the events before it are).
-  void sync();
+  // The file (a checkpoint is written only once it is synced to the disk: io/atomic_file.h's sync_file).
+  const std::filesystem::path& path() const { return path_; }
 
  private:
   std::filesystem::path path_;

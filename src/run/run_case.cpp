@@ -11,9 +11,11 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/json_input.h"
+#include "engine/core/stopwatch.h"
 #include "engine/scene/scene_description.h"
 #include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
+#include "io/atomic_file.h"
 #include "io/checkpoint_hdf5.h"
 #include "io/frames_hdf5.h"
 #include "io/io_error.h"
@@ -21,6 +23,7 @@
 #include "io/summary.h"
 #include "log/log.h"
 #include "probes/probe_set.h"
+#include "run/background_writer.h"
 #include "run/checkpoint_ring.h"
 #include "run/event_file.h"
 #include "run/event_lines.h"
@@ -49,19 +52,33 @@ const std::vector<std::string> kSeriesColumns = {"step",
 const std::vector<std::string> kImplicitColumns = {"cfl_flow", "pressure_iterations", "pressure_residual",
                                                    "pressure_divergence"};
 
+// A frame's fields, copied at its step for the background writer.
 template <int Dim>
-void write_frame(FrameWriter& frames, const Simulation<Dim>& sim) {
-  logger().debug("frame {} at step {}, t = {:.6g} s", frames.frames_written(), sim.clock().step,
-                 sim.clock().time);
-  const Particles<Dim>& particles = sim.particles();
-  const std::vector<double> pressure = sim.particle_pressures();
-  frames.write(sim.clock().step, sim.clock().time, particles.size(), particles.position.front().data(),
-               particles.id.data(),
-               {{"velocity", Dim, particles.velocity.front().data()},
-                {"J", 1, particles.J.data()},
-                {"pressure", 1, pressure.data()},
-                {"mass", 1, particles.mass.data()}});
-}
+struct FrameCopy {
+  std::int64_t step;
+  double time;
+  std::vector<Vec<Dim>> position, velocity;
+  std::vector<std::uint32_t> id;
+  std::vector<double> J, pressure, mass;
+
+  explicit FrameCopy(const Simulation<Dim>& sim)
+      : step(sim.clock().step),
+        time(sim.clock().time),
+        position(sim.particles().position),
+        velocity(sim.particles().velocity),
+        id(sim.particles().id),
+        J(sim.particles().J),
+        pressure(sim.particle_pressures()),
+        mass(sim.particles().mass) {}
+
+  void write(FrameWriter& frames) const {
+    frames.write(step, time, id.size(), position.front().data(), id.data(),
+                 {{"velocity", Dim, velocity.front().data()},
+                  {"J", 1, J.data()},
+                  {"pressure", 1, pressure.data()},
+                  {"mass", 1, mass.data()}});
+  }
+};
 
 // The simulation of a run, at its start or resumed from a checkpoint (`options.resume_from`).
 template <int Dim>
@@ -118,7 +135,9 @@ class CaseRun {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
     while (!sim_.reached_end_time() && (options_.end_step < 0 || sim_.clock().step < options_.end_step)) {
+      const Stopwatch step_watch;
       sim_.step();
+      part_seconds_.step += step_watch.seconds();
       if (logger().should_log(spdlog::level::trace))
         logger().trace("step {}, t = {:.6g} s, dt = {:.4g} s, effective CFL {:.4g}, max speed {:.4g} m/s",
                        sim_.clock().step, sim_.clock().time, sim_.clock().last_dt, sim_.effective_cfl(),
@@ -126,6 +145,7 @@ class CaseRun {
       if (!record_step()) break;
       progress.update(sim_.clock().time, scene_.end_time, sim_.clock().step, elapsed());
     }
+    writer_.drain();
     const double wall = elapsed();
     progress.finish();
     series_->flush();
@@ -156,7 +176,8 @@ class CaseRun {
     std::filesystem::create_directories(options_.out_dir);
     if (!start_.resumed_at()) write_json_file(options_.out_dir / "scene.json", scene_.resolved);
     std::vector<std::string> columns = kSeriesColumns;
-    if (sim_.model().implicit()) columns.insert(columns.end(), kImplicitColumns.begin(), kImplicitColumns.end());
+    if (sim_.model().implicit())
+      columns.insert(columns.end(), kImplicitColumns.begin(), kImplicitColumns.end());
     if (probes_)
       for (std::string& column : probes_->columns()) columns.push_back(std::move(column));
     const std::filesystem::path series_file = options_.out_dir / "series.csv";
@@ -171,11 +192,12 @@ class CaseRun {
     frames_.emplace(options_.out_dir, Dim, frame_stem_);
     metrics_.emplace(scene_, sim_, start_.initial_energy);
     if (!continued_) write_series_row();
-    if (scene_.output.frame_interval > 0.0 && !start_.resumed_at()) write_frame(*frames_, sim_);
+    if (scene_.output.frame_interval > 0.0 && !start_.resumed_at()) write_frame();
     advance_frame_time();
   }
 
   void write_series_row() {
+    const Stopwatch watch;
     const StateMeasures& m = sim_.measures();
     row_ = {static_cast<double>(sim_.clock().step),
             sim_.clock().time,
@@ -195,7 +217,32 @@ class CaseRun {
                                solve.divergence});
     }
     if (probes_) probes_->append_values(row_);
-    series_->row(row_, hash_hex(sim_.state_hash()));
+    const Stopwatch hash_watch;
+    const std::string hash = hash_hex(sim_.state_hash());
+    part_seconds_.state_hash += hash_watch.seconds();
+    series_->row(row_, hash);
+    part_seconds_.series += watch.seconds();
+  }
+
+  // The frame of the step just taken, copied now and written by the background writer.
+  void write_frame() {
+    logger().debug("frame {} at step {}, t = {:.6g} s", frames_posted_++, sim_.clock().step,
+                   sim_.clock().time);
+    auto frame = std::make_shared<const FrameCopy<Dim>>(sim_);
+    writer_.post([this, frame] { frame->write(*frames_); });
+  }
+
+  // The checkpoint of the step just taken, copied now and written by the background writer. The series and
+  // events up to its step are on the disk before it is: a resume from it finds them whole.
+  void write_checkpoint() {
+    series_->flush();  // the events are flushed as they are written
+    auto checkpoint =
+        std::make_shared<const Checkpoint<Dim>>(checkpoints_->snapshot(sim_, scene_.resolved, probes_.get()));
+    writer_.post([this, checkpoint, series = series_->path(), events = events_->path()] {
+      sync_file(series);
+      sync_file(events);
+      checkpoints_->write(*checkpoint);
+    });
   }
 
   // The next frame's time: the first multiple of the interval after the clock.
@@ -207,7 +254,10 @@ class CaseRun {
 
   // The outputs and the stop rules after a step; false when the run ends here.
   bool record_step() {
+    writer_.check();
+    Stopwatch watch;
     metrics_->after_step(sim_);
+    part_seconds_.metrics += watch.seconds();
     const StateMeasures& measures = sim_.measures();
     const RunPolicy policy = scene_.probes.policy;
     // Under "continue" only an unusable state ends the run; J <= 0 alone is a finding like a kick.
@@ -215,8 +265,10 @@ class CaseRun {
         measures.state_unusable || (!measures.blow_up_reason.empty() && policy != RunPolicy::continue_run);
     const bool stop_for_kick = policy == RunPolicy::stop_at_kick && probes_ && probes_->kicked();
     if (probes_) {
+      watch = {};
       events_->write_new(probes_->log());
       event_lines_->report_new(probes_->log());
+      part_seconds_.events += watch.seconds();
     }
     const bool failed = !sim_.failure().empty();
     const bool ending = blew_up || stop_for_kick || failed;
@@ -224,27 +276,28 @@ class CaseRun {
         sim_.clock().step == options_.end_step)
       write_series_row();
     if (checkpoints_->due(sim_)) {
-      // The series and events up to the checkpoint's step are on the disk before it is: a resume from it
-      // finds them whole.
-      series_->sync();
-      events_->sync();
-      checkpoints_->write(sim_, scene_.resolved, probes_.get());
+      watch = {};
+      write_checkpoint();
+      part_seconds_.checkpoints += watch.seconds();
     }
     const bool kick_found = probes_ && probes_->kicks() > kicks_seen_;
     if (kick_found) {
       kicks_seen_ = probes_->kicks();
-      checkpoints_->pin_newest();
+      writer_.post([this] { checkpoints_->pin_newest(); });  // after the checkpoints posted before it
     }
     // A frame at every kick's step too, for the kick pictures of `kickscope render`.
     const bool frame_due = scene_.output.frame_interval > 0.0 &&
                            (sim_.clock().time >= next_frame_time_ * (1.0 - 1e-12) || ending);
     if (kick_found || frame_due) {
-      write_frame(*frames_, sim_);
+      watch = {};
+      write_frame();
       advance_frame_time();
+      part_seconds_.frames += watch.seconds();
     }
     if (failed) {
       status_ = "failed";
-      reason_ = fmt::format("at step {}, t = {:.6g} s: {}", sim_.clock().step, sim_.clock().time, sim_.failure());
+      reason_ =
+          fmt::format("at step {}, t = {:.6g} s: {}", sim_.clock().step, sim_.clock().time, sim_.failure());
     } else if (blew_up) {
       status_ = "blew-up";
       reason_ = fmt::format("{} (particle {}) at step {}, t = {:.6g} s", measures.blow_up_reason,
@@ -267,6 +320,7 @@ class CaseRun {
         {"steps", sim_.clock().step},
         {"time", sim_.clock().time},
         {"wall_seconds", wall},
+        {"wall_seconds_by_part", wall_seconds_by_part(wall)},
         {"particle_steps_per_second", wall > 0.0 ? particle_steps / wall : 0.0},
         {"particles", sim_.particles().size()},
         {"threads", std::max(1, options_.threads)},
@@ -301,6 +355,29 @@ class CaseRun {
                                  {"step", *start_.resumed_at()},
                                  {"conformed_arrays", start_.conformed}};
     return summary;
+  }
+
+  // Where the wall time went: the engine's steps (the probes' share taken out), the probes (each, and the
+  // particle scan they share), the series rows (the state hash apart), the events, checkpoints, frames and
+  // the run's metrics; "other" is the rest of the loop (the progress line, the stop rules).
+  nlohmann::json wall_seconds_by_part(double wall) const {
+    nlohmann::json probes = nlohmann::json::object();
+    double probe_total = 0.0;
+    if (probes_)
+      for (const auto& [name, seconds] : probes_->seconds_by_probe())
+        probes[name] = seconds, probe_total += seconds;
+    const PartSeconds& t = part_seconds_;
+    const double series = t.series - t.state_hash;
+    return {{"engine", t.step - probe_total},
+            {"probes", probe_total},
+            {"probes_by_name", probes},
+            {"state_hash", t.state_hash},
+            {"series", series},
+            {"events", t.events},
+            {"checkpoints", t.checkpoints},
+            {"frames", t.frames},
+            {"metrics", t.metrics},
+            {"other", wall - t.step - t.series - t.events - t.checkpoints - t.frames - t.metrics}};
   }
 
   // What the run is and where its outputs go, at info level; the variant, the probes, the executor's
@@ -354,8 +431,14 @@ class CaseRun {
   std::optional<FrameWriter> frames_;
   std::optional<RunMetrics<Dim>> metrics_;
   std::vector<double> row_;
+  struct PartSeconds {
+    double step = 0.0, state_hash = 0.0, series = 0.0, events = 0.0, checkpoints = 0.0, frames = 0.0,
+           metrics = 0.0;
+  } part_seconds_;  // of this process's steps (a resumed run's since its resume)
   double next_frame_time_ = 0.0;
-  std::size_t kicks_seen_ = 0;
+  std::size_t kicks_seen_ = 0, frames_posted_ = 0;
+  // Last: destroyed first, it finishes its tasks on the outputs above while they still exist.
+  BackgroundWriter writer_;
   std::string status_ = "completed", reason_;
 };
 
