@@ -94,15 +94,15 @@ class EnergyProbe final : public Probe<Dim> {
   // node by the domain's share of it: a wall node holds its own mirror image too (boundary/symmetry_planes.h:
   // its mass doubles), so half of it is the domain's, a quarter of a corner node. For v_i = p_i / m_i and
   // for v_i^{n+1}, in one pass over the nodes.
-  // Rows of nodes (slabs across the last axis) in parallel, combined in row order: the same values for any
-  // thread count.
+  // Rows of nodes (slabs across the last axis; in parallel on a large grid), combined in row order: the same
+  // values for any thread count.
   std::pair<double, double> grid_kinetic_energies(const Simulation<Dim>& sim) {
     const Grid<Dim>& grid = sim.grid();
     const PhysicalRows<Dim> rows(sim.active_nodes(), grid.cells);
     row_sums_.assign(rows.count, {0.0, 0.0});
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (rows.worth_threads())
     for (int r = 0; r < rows.count; ++r) {
-      double energy = 0.0, updated_energy = 0.0;  // locals: the loads below cannot alias them
+      double energy = 0.0, updated_energy = 0.0;
       const double* const mass = grid.mass.data();
       const Vec<Dim>* const velocity = grid.velocity.data();
       const Vec<Dim>* const velocity_new = grid.velocity_new.data();
@@ -110,13 +110,18 @@ class EnergyProbe final : public Probe<Dim> {
         double run_share = 1.0;  // of the run's axes but x
         for (int d = 1; d < Dim; ++d)
           if (node[d] == 0 || node[d] == grid.cells[d]) run_share *= 0.5;
+        // The sums carried through the run in registers (through the references, every add would be a
+        // store and a load), in the same order.
+        double e = energy, updated_e = updated_energy;
+        const int last_x = grid.cells[0];
         for (int k = 0; k < count; ++k) {
           const int x = node[0] + k, i = first + k;
-          const double share = x == 0 || x == grid.cells[0] ? 0.5 * run_share : run_share;
+          const double share = x == 0 || x == last_x ? 0.5 * run_share : run_share;
           const double half_m = 0.5 * share * mass[i];
-          energy += half_m * velocity[i].squaredNorm();
-          updated_energy += half_m * velocity_new[i].squaredNorm();
+          e += half_m * velocity[i].squaredNorm();
+          updated_e += half_m * velocity_new[i].squaredNorm();
         }
+        energy = e, updated_energy = updated_e;
       });
       row_sums_[r] = {energy, updated_energy};
     }

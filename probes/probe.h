@@ -157,12 +157,21 @@ void for_each_physical_x_run(const NodeRange<Dim>& range, const Grid<Dim>& grid,
 // order (the same value for any thread count).
 template <int Dim>
 struct PhysicalRows {
+  // Below this many nodes a pass is a few microseconds: less than waking a second thread for it.
+  static constexpr long kNodesWorthThreads = 1 << 15;
+
   NodeRange<Dim> range;
   int first = 0, count = 0;
+  long nodes = 0;  // in all the rows
   PhysicalRows(const NodeRange<Dim>& active, const IVec<Dim>& cells) : range(active) {
     first = std::max(active.lo[Dim - 1], 0);
     count = std::max(0, std::min(active.hi[Dim - 1], cells[Dim - 1]) - first + 1);
+    nodes = count;
+    for (int d = 0; d < Dim - 1; ++d)
+      nodes *= std::max(0, std::min(active.hi[d], cells[d]) - std::max(active.lo[d], 0) + 1);
   }
+  // Whether the rows are worth sharing among the threads (the result is the same either way).
+  bool worth_threads() const { return nodes >= kNodesWorthThreads; }
   NodeRange<Dim> row(int r) const {
     NodeRange<Dim> slab = range;
     slab.lo[Dim - 1] = slab.hi[Dim - 1] = first + r;

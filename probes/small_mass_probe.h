@@ -30,10 +30,10 @@ class SmallMassProbe final : public Probe<Dim> {
     const Grid<Dim>& grid = sim.grid();
     const double full = sim.full_cell_mass(), limit = spec_.mass_fraction * full;
     const double applied_from = sim.min_acceleration_mass();
-    // Rows of nodes in parallel, combined in row order (the first node wins a tie).
+    // Rows of nodes (in parallel on a large grid), combined in row order (the first node wins a tie).
     const PhysicalRows<Dim> rows(sim.active_nodes(), grid.cells);
     rows_.assign(rows.count, Row{});
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (rows.worth_threads())
     for (int r = 0; r < rows.count; ++r) {
       Row& row = rows_[r];
       const double* const mass = grid.mass.data();

@@ -176,3 +176,43 @@ TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 thread
   REQUIRE(one_thread.size() > 400);  // no early blow-up cut the comparison short
   require_identical(variant.name + ", 1 thread against 2 threads", one_thread, hash_trajectory(scene, 2));
 }
+
+TEST_CASE("the state hash the measures stage digests on its way is that of a pass of its own",
+          "[determinism]") {
+  // Every scheme ends its step with the measures stage: whatever runs before it, the digests it takes are
+  // those of the particles the step leaves, on the steps asked for; the other steps hash on their own.
+  const Variant variant = GENERATE(values<Variant>({
+      {"the default", {}},
+      {"flip", {"solver.transfer=flip"}},
+      {"musl", {"solver.scheme=musl"}},
+      {"usf with F", {"solver.scheme=usf", "solver.deformation=F"}},
+      {"the investigation's fix",
+       {"solver.stabilization=cell_J", "solver.packing_correction=0.5", "solver.packing_fill_gaps=true",
+        "solver.cell_J_diffusion=0.25"}},
+      {"the implicit integrator", {"solver.integrator=implicit_pressure"}},
+  }));
+  const int threads = GENERATE(1, 2);
+  const std::int64_t every = GENERATE(1, 3);
+  std::vector<std::string> overrides{"end_time=0.05", "output.frame_interval=0"};
+  overrides.insert(overrides.end(), variant.overrides.begin(), variant.overrides.end());
+  const ks::Scene scene = ks::load_scene(case_path("dam_break"), overrides);
+  ThreadCount team(threads);
+  ks::Simulation<2> sim(scene);
+  sim.digest_state_every(every);
+  int steps = 0, mismatches = 0;
+  while (!sim.reached_end_time() && steps < 400) {
+    sim.step();
+    ++steps;
+    mismatches += sim.state_hash() != ks::hash_state(sim.particles(), sim.clock());
+  }
+  INFO(variant.name << ", " << threads << " thread(s), digests every " << every << " steps, " << steps
+                    << " steps");
+  CHECK(steps >= 10);
+  CHECK(mismatches == 0);
+  // A state put back from elsewhere is hashed from its particles, not from the digests of the last step.
+  const ks::Particles<2> earlier = sim.particles();
+  const ks::Clock clock = sim.clock();
+  sim.step();
+  sim.restore(earlier, clock, sim.dissipated_energy(), sim.resorts());
+  CHECK(sim.state_hash() == ks::hash_state(earlier, clock));
+}

@@ -168,6 +168,7 @@ class CaseRun {
     }
     observers_.add(extra.observer);
     if (!observers_.empty()) sim_.set_observer(&observers_, needs);
+    sim_.digest_state_every(scene_.output.series_interval);  // the steps whose series row has a hash
   }
 
   // A resumed run continues its series and events from the checkpoint's step (unless the options ask for

@@ -49,6 +49,11 @@ struct Model {
   double effective_cfl = 0.0;     // dt times the tangent signal speed over h (the acoustic CFL number)
   double flow_cfl = 0.0;          // dt max |v| / h
   StateMeasures measures;         // of the state the step starts from, until the measures stage
+  // The state hash's block digests, taken by the measures stage every `state_digest_interval` steps
+  // (0: never); `state_digested` while they are those of the particles as they are.
+  StateHashTree<Dim> state_digests;
+  std::int64_t state_digest_interval = 0;
+  bool state_digested = false;
 
   // The step's work: the particles binned by tile (the executor's partition of the work, and the node
   // tiles touched), and V_p sigma_p with whether it is that of the particles as they are. The measures

@@ -82,6 +82,10 @@ class Simulation {
   double effective_cfl() const { return model_.effective_cfl; }
   // xxHash3 over every particle array and the clock (engine/state/state_hash.h).
   std::uint64_t state_hash() const;
+  // Every `steps` steps (0: never) the measures stage digests the state's hash blocks as it passes them,
+  // so that state_hash() after those steps only combines the digests (the same hash, without a second
+  // pass over the particles). A run sets its series interval.
+  void digest_state_every(std::int64_t steps) { model_.state_digest_interval = steps; }
   // The pressure of every particle, Pa: P(J), or the implicit integrator's from its solve.
   std::vector<double> particle_pressures() const;
   void particle_pressures(std::vector<double>& pressures) const;
@@ -89,6 +93,7 @@ class Simulation {
   // simulation. The next step forms its stresses from what they set.
   Particles<Dim>& mutable_particles() {
     model_.volume_stress_current = false;
+    model_.state_digested = false;
     return model_.particles;
   }
   // Puts the run back in a state it had (a checkpoint): particles, clock, the dissipated energy and the

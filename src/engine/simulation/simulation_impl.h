@@ -94,7 +94,8 @@ Model<Dim>::Model(const Scene& scene)
   if (solver.packing_correction > 0.0)
     packing_correction =
         std::make_unique<PackingCorrection<Dim>>(grid, solver.packing_correction, solver.packing_fill_gaps);
-  if (implicit()) pressure_fields = std::make_unique<PressureFields<Dim>>(grid.h, grid.cells, grid.node_count());
+  if (implicit())
+    pressure_fields = std::make_unique<PressureFields<Dim>>(grid.h, grid.cells, grid.node_count());
   if (solver.transfer == TransferKind::xpic && solver.xpic_order > 1) {
     xpic_particle.resize(n);
     xpic_previous.assign(grid.node_count(), Vec<Dim>::Zero());
@@ -133,6 +134,7 @@ void Simulation<Dim>::set_observer(StageObserver<Dim>* observer, const ObservedF
 
 template <int Dim>
 void Simulation<Dim>::step() {
+  model_.state_digested = false;
   executor_.step(model_, model_.clock.step, [&](StepPoint point) { observer_->at_point(point, *this); });
 }
 
@@ -161,6 +163,7 @@ void Simulation<Dim>::restore(Particles<Dim> particles, const Clock& clock, doub
   model_.clock = clock;
   model_.dissipated_energy = dissipated_energy;
   model_.resorts = resorts;
+  model_.state_digested = false;
   refresh_measures(model_);
 }
 
@@ -199,7 +202,8 @@ std::vector<std::string> Simulation<Dim>::conform(Particles<Dim>& particles) con
     } else {
       particles.pressure.resize(n);
       for (std::size_t p = 0; p < n; ++p)
-        particles.pressure[p] = std::visit([&](const auto& eos) { return eos.pressure(particles.J[p]); }, model_.eos);
+        particles.pressure[p] =
+            std::visit([&](const auto& eos) { return eos.pressure(particles.J[p]); }, model_.eos);
       changes.push_back("pressure: added, P(J)");
     }
   }
@@ -211,6 +215,7 @@ std::vector<std::string> Simulation<Dim>::conform(Particles<Dim>& particles) con
 
 template <int Dim>
 std::uint64_t Simulation<Dim>::state_hash() const {
+  if (model_.state_digested) return model_.state_digests.combine(model_.clock);
   return hash_state(model_.particles, model_.clock);
 }
 

@@ -3,7 +3,8 @@
 // the signal speed that sets the next dt, the first sign of a blow-up); with them, V_p sigma_p for the next
 // step when the scheme's stress is that of the state a step starts from (Model::measures_form_stress), so
 // that the EOS is evaluated once a particle and step; and the dissipated energy, dt times the new state's
-// dissipation rate. A team stage over the particles.
+// dissipation rate; and, every model.state_digest_interval steps, the digests of the state hash's blocks
+// (engine/state/state_hash.h), each taken as the pass leaves it. A team stage over the particles.
 #include <optional>
 
 #include "engine/schemes/stage_list.h"
@@ -41,12 +42,16 @@ class Measures final : public TeamStage<Dim> {
 
   void prepare(Model<Dim>& model) override {
     pass_.prepare(model.particles, model.bins.particle_bounds(), stress(model));
+    const std::int64_t every = model.state_digest_interval;
+    digesting_ = every > 0 && model.clock.step % every == 0;
+    if (digesting_) model.state_digests.prepare(model.particles);
   }
   void team(Model<Dim>& model, TeamBarrier&) override {
     pass_.by_team(model.particles, std::get<Eos>(model.eos), measure_inputs(model), model.gravity,
-                  model.domain_size, stress(model));
+                  model.domain_size, stress(model), digesting_ ? &model.state_digests : nullptr);
   }
   void finish(Model<Dim>& model) override {
+    model.state_digested = digesting_;
     model.measures = pass_.result(model.particles);
     model.volume_stress_current = model.measures_form_stress;
     model.dissipated_energy += model.dt * model.measures.dissipation_rate;
@@ -57,6 +62,7 @@ class Measures final : public TeamStage<Dim> {
     return model.measures_form_stress ? &model.volume_stress : nullptr;
   }
   MeasurePass<Dim, Eos> pass_;
+  bool digesting_ = false;
 };
 
 template <int Dim>

@@ -34,35 +34,60 @@ std::uint64_t hash_bytes(const void* data, std::size_t bytes);
 
 inline constexpr std::size_t hash_block_particles = 512;
 
+// The tree of one state: the particle arrays it covers and the digest of every block's bytes of each.
+// prepare() takes the arrays as they are; the blocks can then be digested by any thread in any order
+// (the measures stage digests each block as it passes it, while its bytes are in the cache); combine()
+// gives the hash once every block is digested.
 template <int Dim>
-std::uint64_t hash_state(const Particles<Dim>& particles, const Clock& clock) {
+class StateHashTree {
+ public:
+  void prepare(const Particles<Dim>& particles) {
+    n_ = particles.size();
+    arrays_.clear();
+    particles.for_each_array([&](const char*, const void* data, std::size_t bytes) {
+      arrays_.push_back({static_cast<const std::byte*>(data), bytes / n_});
+    });
+    blocks_ = static_cast<std::ptrdiff_t>((n_ + hash_block_particles - 1) / hash_block_particles);
+    digests_.resize(blocks_ * arrays_.size());
+  }
+  std::ptrdiff_t blocks() const { return blocks_; }
+  // Particles [b * hash_block_particles, (b + 1) * hash_block_particles) of every array.
+  void digest_block(std::ptrdiff_t b) {
+    const std::size_t first = b * hash_block_particles;
+    const std::size_t count = std::min(hash_block_particles, n_ - first);
+    for (std::size_t a = 0; a < arrays_.size(); ++a)
+      digests_[b * arrays_.size() + a] = hash_bytes(arrays_[a].data + first * arrays_[a].bytes_per_particle,
+                                                    count * arrays_[a].bytes_per_particle);
+  }
+  // One xxHash3 over the digests, block by block, the arrays in their fixed order, and the clock.
+  std::uint64_t combine(const Clock& clock) const {
+    StateHasher hasher;
+    hasher.update(digests_.data(), digests_.size() * sizeof(std::uint64_t));
+    hasher.update(&clock.time, sizeof clock.time);
+    hasher.update(&clock.step, sizeof clock.step);
+    hasher.update(&clock.last_dt, sizeof clock.last_dt);
+    return hasher.digest();
+  }
+
+ private:
   struct Array {
     const std::byte* data;
     std::size_t bytes_per_particle;
   };
-  const std::size_t n = particles.size();
-  std::vector<Array> arrays;
-  particles.for_each_array([&](const char*, const void* data, std::size_t bytes) {
-    arrays.push_back({static_cast<const std::byte*>(data), bytes / n});
-  });
-  const std::ptrdiff_t blocks =
-      static_cast<std::ptrdiff_t>((n + hash_block_particles - 1) / hash_block_particles);
-  std::vector<std::uint64_t> digests(blocks * arrays.size());
+  std::size_t n_ = 0;
+  std::vector<Array> arrays_;
+  std::ptrdiff_t blocks_ = 0;
+  std::vector<std::uint64_t> digests_;
+};
+
+template <int Dim>
+std::uint64_t hash_state(const Particles<Dim>& particles, const Clock& clock) {
+  StateHashTree<Dim> tree;
+  tree.prepare(particles);
   // A static split of the blocks: on two threads each hashes about the particles its core holds.
 #pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t b = 0; b < blocks; ++b) {
-    const std::size_t first = b * hash_block_particles;
-    const std::size_t count = std::min(hash_block_particles, n - first);
-    for (std::size_t a = 0; a < arrays.size(); ++a)
-      digests[b * arrays.size() + a] = hash_bytes(arrays[a].data + first * arrays[a].bytes_per_particle,
-                                                  count * arrays[a].bytes_per_particle);
-  }
-  StateHasher hasher;
-  hasher.update(digests.data(), digests.size() * sizeof(std::uint64_t));
-  hasher.update(&clock.time, sizeof clock.time);
-  hasher.update(&clock.step, sizeof clock.step);
-  hasher.update(&clock.last_dt, sizeof clock.last_dt);
-  return hasher.digest();
+  for (std::ptrdiff_t b = 0; b < tree.blocks(); ++b) tree.digest_block(b);
+  return tree.combine(clock);
 }
 
 // 16 lower-case hex digits.

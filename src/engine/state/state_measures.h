@@ -17,6 +17,7 @@
 #include "engine/materials/fluid.h"
 #include "engine/materials/newtonian_viscosity.h"
 #include "engine/state/particles.h"
+#include "engine/state/state_hash.h"
 
 namespace ks {
 
@@ -43,17 +44,21 @@ struct MeasureInputs {
   double bulk_alpha_h;  // alpha h of the artificial bulk viscosity, 0 = off
   double K;
   bool initial_K_signal;  // whether the dt rule needs the old sqrt(K / rho) signal speed
-  bool pressure_in_stress = true;  // whether V sigma takes the EOS's pressure (not for the implicit integrator)
+  bool pressure_in_stress =
+      true;  // whether V sigma takes the EOS's pressure (not for the implicit integrator)
 };
 
 // The measures of the particles in one parallel pass over fixed chunks of them, in three parts so that the
 // pass can share a parallel region: prepare() before it (serial), by_team() by every thread of it,
 // result() after it (serial, the chunks combined in order). `volume_stress`, when given, receives V_p
-// sigma_p (engine/materials/fluid.h) with P = P(J).
+// sigma_p (engine/materials/fluid.h) with P = P(J); `state_digests`, when given (prepared for these
+// particles), gets each of its blocks digested by the thread that passes the block's last chunk.
 template <int Dim, class Eos>
 class MeasurePass {
  public:
   static constexpr int chunk = 64;  // fixed, for sums that do not depend on the thread count
+  static constexpr int chunks_per_hash_block = static_cast<int>(hash_block_particles) / chunk;
+  static_assert(hash_block_particles % chunk == 0, "a state hash block is whole chunks");
 
   void prepare(const Particles<Dim>& particles, std::span<const std::ptrdiff_t> particle_bounds,
                std::vector<Mat<Dim>>* volume_stress) {
@@ -70,8 +75,9 @@ class MeasurePass {
   }
 
   void by_team(const Particles<Dim>& particles, const Eos& eos, const MeasureInputs& in,
-               const Vec<Dim>& gravity, const Vec<Dim>& domain_size, std::vector<Mat<Dim>>* volume_stress) {
-    const int n = n_;
+               const Vec<Dim>& gravity, const Vec<Dim>& domain_size, std::vector<Mat<Dim>>* volume_stress,
+               StateHashTree<Dim>* state_digests = nullptr) {
+    const int n = n_, chunks = static_cast<int>(partials_.size());
     const bool has_L = !particles.velocity_gradient.empty();
     const bool viscous = has_L && in.viscosity > 0.0;
     const bool bulk_viscous = has_L && in.bulk_alpha_h > 0.0;
@@ -113,13 +119,15 @@ class MeasurePass {
             s.dissipation += J * V0 * bulk_viscous_dissipation_rate(particles.velocity_gradient[p], mu_b);
         }
         if (volume_stress)
-          (*volume_stress)[p] = fluid_volume_stress<Dim>(in.pressure_in_stress ? eos_point.pressure : 0.0, J, V0,
-                                                         has_L ? &particles.velocity_gradient[p] : nullptr,
-                                                         viscous ? in.viscosity : 0.0, mu_b);
+          (*volume_stress)[p] = fluid_volume_stress<Dim>(
+              in.pressure_in_stress ? eos_point.pressure : 0.0, J, V0,
+              has_L ? &particles.velocity_gradient[p] : nullptr, viscous ? in.viscosity : 0.0, mu_b);
         if (viscous)
           s.dissipation += J * V0 * viscous_dissipation_rate(particles.velocity_gradient[p], in.viscosity);
       }
       partials_[c] = s;
+      if (state_digests && ((c + 1) % chunks_per_hash_block == 0 || c + 1 == chunks))
+        state_digests->digest_block(c / chunks_per_hash_block);
     });
   }
 
