@@ -81,11 +81,11 @@ class EnergyProbe final : public Probe<Dim> {
     return {initial_, scale_, residual_, rise_, window_, alarm_.save(), residual_transfers_};
   }
   void load(const nlohmann::json& memory) override {
-    initial_ = memory[0], scale_ = memory[1], residual_ = memory[2], rise_ = memory[3];
-    window_ = memory[4].get<std::deque<std::pair<std::int64_t, double>>>();
-    alarm_.load(memory[5]);
+    initial_ = memory.at(0), scale_ = memory.at(1), residual_ = memory.at(2), rise_ = memory.at(3);
+    window_ = memory.at(4).get<std::deque<std::pair<std::int64_t, double>>>();
+    alarm_.load(memory.at(5));
     // Checkpoints written before the split carry no parts: all of the residual so far counts as the rest.
-    residual_transfers_ = memory.size() > 6 ? memory[6].get<double>() : 0.0;
+    residual_transfers_ = memory.size() > 6 ? memory.at(6).get<double>() : 0.0;
   }
 
  private:

@@ -45,7 +45,7 @@ class FConditionProbe final : public Probe<Dim> {
 
   nlohmann::json save() const override { return {max_, p99_, alarm_.save()}; }
   void load(const nlohmann::json& memory) override {
-    max_ = memory[0], p99_ = memory[1], alarm_.load(memory[2]);
+    max_ = memory.at(0), p99_ = memory.at(1), alarm_.load(memory.at(2));
   }
 
  private:

@@ -5,6 +5,8 @@
 // particle (where the P2G sum has no neighbour to average with); the last two, and the regions'
 // populations, are a census every `census_interval` steps, held between. Event: in some region holding at
 // least four particles, more than `burst_fraction` of them changed cell in one step.
+#include <stdexcept>
+
 #include "probes/particle_scan.h"
 #include "probes/probe.h"
 
@@ -87,10 +89,14 @@ class GridCrossingProbe final : public Probe<Dim> {
     return {busiest_changes_, single_cells_, near_line_, census_taken_, region_particles_, alarm_.save()};
   }
   void load(const nlohmann::json& memory) override {
-    busiest_changes_ = memory[0], single_cells_ = memory[1], near_line_ = memory[2],
-    census_taken_ = memory[3];
-    region_particles_ = memory[4].get<std::vector<int>>();
-    alarm_.load(memory[5]);
+    busiest_changes_ = memory.at(0), single_cells_ = memory.at(1), near_line_ = memory.at(2),
+    census_taken_ = memory.at(3);
+    std::vector<int> region_particles = memory.at(4).get<std::vector<int>>();
+    if (region_particles.size() != region_particles_.size())
+      throw std::invalid_argument(fmt::format("grid_crossing: {} regions' counts, this scene has {} regions",
+                                              region_particles.size(), region_particles_.size()));
+    region_particles_ = std::move(region_particles);
+    alarm_.load(memory.at(5));
   }
 
  private:

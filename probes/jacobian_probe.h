@@ -32,7 +32,7 @@ class JacobianProbe final : public Probe<Dim> {
 
   nlohmann::json save() const override { return {bounds_alarm_.save(), inversion_alarm_.save()}; }
   void load(const nlohmann::json& memory) override {
-    bounds_alarm_.load(memory[0]), inversion_alarm_.load(memory[1]);
+    bounds_alarm_.load(memory.at(0)), inversion_alarm_.load(memory.at(1));
   }
 
  private:

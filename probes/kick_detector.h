@@ -111,11 +111,11 @@ class KickDetector {
     return {kicks_, reported};
   }
   void load(const nlohmann::json& memory) {
-    kicks_ = memory[0];
+    kicks_ = memory.at(0);
     reported_.clear();
-    for (const nlohmann::json& r : memory[1]) {
-      Reported entry{r[0].get<std::int64_t>(), IVec<Dim>::Zero(), IVec<Dim>::Zero()};
-      for (int d = 0; d < Dim; ++d) entry.lo[d] = r[1][d], entry.hi[d] = r[2][d];
+    for (const nlohmann::json& r : memory.at(1)) {
+      Reported entry{r.at(0).get<std::int64_t>(), IVec<Dim>::Zero(), IVec<Dim>::Zero()};
+      for (int d = 0; d < Dim; ++d) entry.lo[d] = r.at(1).at(d), entry.hi[d] = r.at(2).at(d);
       reported_.push_back(entry);
     }
   }

@@ -60,8 +60,8 @@ class MotionProbe final : public Probe<Dim> {
     return {speed_ratio_, max_acceleration_g_, speed_alarm_.save(), acceleration_alarm_.save()};
   }
   void load(const nlohmann::json& memory) override {
-    speed_ratio_ = memory[0], max_acceleration_g_ = memory[1], speed_alarm_.load(memory[2]),
-    acceleration_alarm_.load(memory[3]);
+    speed_ratio_ = memory.at(0), max_acceleration_g_ = memory.at(1), speed_alarm_.load(memory.at(2)),
+    acceleration_alarm_.load(memory.at(3));
   }
 
  private:

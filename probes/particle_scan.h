@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 #include <tuple>
 #include <type_traits>
 #include <vector>
@@ -139,13 +140,19 @@ class ParticleScan {
     };
     for_each_history_array(put);
   }
-  // Restores the history into a scan built for `sim` (already restored to the checkpoint).
+  // Restores the history into a scan built for `sim` (already restored to the checkpoint). Throws
+  // std::invalid_argument when an array has another length than this scan keeps for the particles, or a
+  // cell index outside the grid (memory no run of this scene wrote).
   void load(const ObserverMemory& memory, const Simulation<Dim>& sim) {
     auto get = [&](const char* name, auto& array) {
       using T = typename std::decay_t<decltype(array)>::value_type;
       const auto found = memory.arrays.find(std::string("scan.") + name);
       if (found == memory.arrays.end()) return;  // an array this scan does not keep
       const std::vector<double>& in = found->second;
+      const std::size_t expected = array.size() * (std::is_arithmetic_v<T> ? 1 : Dim);
+      if (in.size() != expected)
+        throw std::invalid_argument(fmt::format(
+            "scan.{}: {} values, where the scan keeps {} for these particles", name, in.size(), expected));
       if constexpr (std::is_arithmetic_v<T>) {
         array.resize(in.size());
         for (std::size_t k = 0; k < in.size(); ++k) array[k] = static_cast<T>(in[k]);
@@ -156,6 +163,11 @@ class ParticleScan {
       }
     };
     for_each_history_array(get);
+    const int cells = sim.grid().cells.prod();
+    for (const int cell : previous_cell)
+      if (cell < 0 || cell >= cells)
+        throw std::invalid_argument(
+            fmt::format("scan.previous_cell: cell {} of a grid of {} cells", cell, cells));
     ids_ = sim.particles().id;
     resorts_ = sim.resorts();
   }

@@ -56,10 +56,10 @@ class PressureNoiseProbe final : public Probe<Dim> {
     };
     // Checkpoints written before the packing over-fill existed hold three entries.
     const bool has_overfill = memory.size() == 4;
-    checkerboard_ = value(memory[0]);
-    hydrostatic_error_ = value(memory[1]);
-    packing_overfill_ = has_overfill ? value(memory[2]) : std::numeric_limits<double>::quiet_NaN();
-    alarm_.load(memory[has_overfill ? 3 : 2]);
+    checkerboard_ = value(memory.at(0));
+    hydrostatic_error_ = value(memory.at(1));
+    packing_overfill_ = has_overfill ? value(memory.at(2)) : std::numeric_limits<double>::quiet_NaN();
+    alarm_.load(memory.at(has_overfill ? 3 : 2));
   }
 
  private:

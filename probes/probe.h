@@ -97,7 +97,7 @@ class Alarm {
 
   nlohmann::json save() const { return {armed_, last_step_, last_value_}; }
   void load(const nlohmann::json& memory) {
-    armed_ = memory[0], last_step_ = memory[1], last_value_ = memory[2];
+    armed_ = memory.at(0), last_step_ = memory.at(1), last_value_ = memory.at(2);
   }
 
  private:

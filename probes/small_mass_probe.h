@@ -80,9 +80,10 @@ class SmallMassProbe final : public Probe<Dim> {
     return {count_, min_fraction_, max_acceleration_, alarm_.save()};
   }
   void load(const nlohmann::json& memory) override {
-    count_ = memory[0],
-    min_fraction_ = memory[1].is_null() ? std::numeric_limits<double>::quiet_NaN() : memory[1].get<double>(),
-    max_acceleration_ = memory[2], alarm_.load(memory[3]);
+    count_ = memory.at(0),
+    min_fraction_ =
+        memory.at(1).is_null() ? std::numeric_limits<double>::quiet_NaN() : memory.at(1).get<double>(),
+    max_acceleration_ = memory.at(2), alarm_.load(memory.at(3));
   }
 
  private:

@@ -1,22 +1,29 @@
 // Checkpoints against damage and kills (docs/files.md "checkpoints"): the digest covers every byte, so a
 // changed byte anywhere is refused and a resume falls back to the intact checkpoint before it; a
-// checkpoint of another scene is refused; the series and events up to a checkpoint are on the disk
-// before it is, so a run killed after it resumes with all of them.
+// checkpoint of another scene, or of the older format, is refused saying so; the series and events up to
+// a checkpoint are on the disk before it is, so a run killed after it resumes with all of them.
+#include <H5Cpp.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
+#include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "engine/scene/scene.h"
+#include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
+#include "io/hdf5_attributes.h"
 #include "io/io_error.h"
 #include "run/run_case.h"
 #include "support.h"
@@ -110,6 +117,88 @@ TEST_CASE("a resume refuses a checkpoint of another scene than the run's", "[che
   REQUIRE(skipped.size() == 1);
   CHECK_THAT(skipped.front(), Catch::Contains("another scene than the run's") && Catch::Contains("/K"));
   CHECK_THROWS_WITH(ks::check_usable_checkpoint(run, foreign), Catch::Contains("another scene"));
+}
+
+TEST_CASE("a checkpoint the digest and the state hash pass, of content no run writes, is refused, not run",
+          "[checkpoint][integrity]") {
+  TemporaryFolder folder("kickscope-integrity-content");
+  const fs::path run = column_run(folder.path / "run");
+  const fs::path newest = ks::list_checkpoints(run / "checkpoints").back();
+  const ks::Checkpoint<2> original = ks::read_checkpoint<2>(newest);
+  // Each change is written back by the writer with the state hash recomputed (unless it cannot be), as a
+  // forged file or another kickscope's would be: only the reader's own checks stand in its way.
+  struct Change {
+    const char* what;
+    std::function<void(ks::Checkpoint<2>&)> apply;
+    bool rehash;
+    const char* refusal;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<Change> changes = {
+      {"no positions", [](auto& c) { c.particles.position.clear(); }, false, "lacks one of the arrays"},
+      {"an id twice", [](auto& c) { c.particles.id[1] = c.particles.id[0]; }, true, "/particles/id holds"},
+      {"a step past any run", [](auto& c) { c.clock.step = std::numeric_limits<std::int64_t>::max(); }, true,
+       "a clock no run has"},
+      {"a position NaN", [&](auto& c) { c.particles.position[7][0] = nan; }, true,
+       "a state no step can follow"},
+      {"a scan array cut short", [](auto& c) { c.observers.arrays["scan.recent_speed2"].resize(5); }, true,
+       "scan.recent_speed2: 5 values"},
+      {"a cell outside the grid", [](auto& c) { c.observers.arrays["scan.previous_cell"][0] = 1e6; }, true,
+       "scan.previous_cell: cell 1000000"},
+      {"the kick detector's memory empty",
+       [](auto& c) { c.observers.values["kick_detector"] = nlohmann::json::array(); }, true,
+       "the probes' memory is not what they keep"},
+  };
+  for (const Change& change : changes) {
+    INFO(change.what);
+    ks::Checkpoint<2> checkpoint = original;
+    change.apply(checkpoint);
+    if (change.rehash)
+      checkpoint.state_hash = ks::hash_hex(ks::hash_state(checkpoint.particles, checkpoint.clock));
+    ks::write_checkpoint(newest, checkpoint);
+    std::string refusal = "(resumed)";
+    try {
+      const ks::Scene scene = ks::parse_scene(ks::checkpoint_scene(newest), {"end_time=0.0095"}, "resumed");
+      ks::run_case(
+          scene,
+          {.out_dir = run, .case_name = "column", .threads = 1, .resume_from = newest, .log_file = ""});
+    } catch (const ks::CheckpointError& error) {
+      refusal = error.what();
+    }
+    CHECK_THAT(refusal, Catch::StartsWith(newest.string() + ": ") && Catch::Contains(change.refusal));
+  }
+  ks::write_checkpoint(newest, original);
+  CHECK_NOTHROW(ks::read_checkpoint<2>(newest));
+}
+
+TEST_CASE("a resume from checkpoints of the older format refuses them as such, naming the file",
+          "[checkpoint][integrity]") {
+  TemporaryFolder folder("kickscope-integrity-format1");
+  const fs::path run = column_run(folder.path / "run");
+  // Format 1 as the older kickscope wrote it: a bare HDF5 file, its format a root attribute.
+  for (const fs::path& file : ks::list_checkpoints(run / "checkpoints")) {
+    H5::H5File h5(file.string(), H5F_ACC_TRUNC);
+    ks::write_string(h5, "format", "kickscope-checkpoint-1");
+  }
+  const fs::path newest = ks::list_checkpoints(run / "checkpoints").back();
+  const std::string why = newest.string() +
+                          ": a checkpoint of format kickscope-checkpoint-1, written by an older "
+                          "kickscope, which this one does not read";
+  CHECK_THROWS_WITH(ks::read_checkpoint<2>(newest), Catch::StartsWith(why));
+  CHECK_THROWS_WITH(ks::check_usable_checkpoint(run, newest), Catch::StartsWith(why));
+  std::vector<std::string> skipped;
+  CHECK_THROWS_WITH(ks::newest_usable_checkpoint(run, skipped),
+                    Catch::StartsWith("cannot resume (or replay): no usable checkpoint") &&
+                        Catch::Contains("the newest refused: " + why));
+  // The command's one error line says it too (the reasons of the others are not shown on the way).
+  const fs::path log = folder.path / "console.log";
+  const int status = std::system((ks_test::shell_quoted(KICKSCOPE_BINARY) + " run --resume " +
+                                  ks_test::shell_quoted(run.string()) + " > " +
+                                  ks_test::shell_quoted(log.string()) + " 2>&1")
+                                     .c_str());
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 1);
+  CHECK_THAT(read_text(log), Catch::Contains("[error] cannot resume") && Catch::Contains(why));
 }
 
 TEST_CASE("a run killed after a checkpoint has every series row and event up to it on the disk",

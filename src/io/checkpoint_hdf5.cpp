@@ -5,6 +5,7 @@
 #include <xxhash.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -15,6 +16,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/json_input.h"
+#include "engine/scene/scene_limits.h"
 #include "engine/state/state_hash.h"
 #include "io/atomic_file.h"
 #include "io/hdf5_attributes.h"
@@ -26,7 +28,7 @@ namespace {
 constexpr const char* kFormat = "kickscope-checkpoint-2";
 // The file: a header of kHeaderBytes (an HDF5 user block, which HDF5 skips), then the HDF5 image. The
 // header's first line is kFormat, its second the xxHash3-128 digest of the image and the image's size.
-constexpr std::size_t kHeaderBytes = 512;
+constexpr std::size_t kHeaderBytes = checkpoint_header_bytes;
 constexpr std::size_t kCoreIncrement = 1 << 20;
 
 std::string image_digest(std::string_view image) {
@@ -34,7 +36,9 @@ std::string image_digest(std::string_view image) {
   return fmt::format("{:016x}{:016x}", digest.high64, digest.low64);
 }
 
-std::string header(std::string_view image) {
+}  // namespace
+
+std::string checkpoint_header(std::string_view image) {
   std::string text = fmt::format(
       "{}\ndigest xxh3-128 {} bytes {}\nAn HDF5 file follows this {}-byte header (h5dump reads the whole "
       "file); the digest covers every byte of it.\n",
@@ -42,6 +46,8 @@ std::string header(std::string_view image) {
   text.resize(kHeaderBytes, '\0');
   return text;
 }
+
+namespace {
 
 // The HDF5 image of a checkpoint file, once its header's digest and size match it. Throws CheckpointError.
 std::string verified_image(const std::filesystem::path& file) {
@@ -51,10 +57,19 @@ std::string verified_image(const std::filesystem::path& file) {
   if (bytes.size() <= kHeaderBytes)
     throw CheckpointError(fmt::format("{}: truncated checkpoint ({} bytes)", file.string(), bytes.size()));
   const std::string_view text(bytes.data(), kHeaderBytes);
+  // Format 1 was a bare HDF5 file (it starts with HDF5's signature), its format an attribute in it; the
+  // bytes are only searched for that name, not parsed, as they are not verified.
+  constexpr std::string_view kHdf5Signature("\x89HDF\r\n\x1a\n", 8);
+  if (text.starts_with(kHdf5Signature) && bytes.find("kickscope-checkpoint-1") != std::string::npos)
+    throw CheckpointError(fmt::format(
+        "{}: a checkpoint of format kickscope-checkpoint-1, written by an older kickscope, which this one "
+        "does not read (it reads {}, whose digest covers the whole file): run the case again, or resume it "
+        "with the kickscope that wrote it",
+        file.string(), kFormat));
   if (!text.starts_with(std::string(kFormat) + "\n"))
     throw CheckpointError(fmt::format("{}: not a {} file", file.string(), kFormat));
   const std::string_view image = std::string_view(bytes).substr(text.size());
-  const std::string expected = header(image);
+  const std::string expected = checkpoint_header(image);
   if (text != expected.substr(0, text.size()))
     throw CheckpointError(fmt::format(
         "{}: corrupt checkpoint (its {} bytes after the header hash to {}; the header records otherwise)",
@@ -178,7 +193,7 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint<Dim>& 
     throw CheckpointError(
         fmt::format("{}: cannot build the checkpoint: {}", file.string(), error.getDetailMsg()));
   }
-  write_file_atomically(file, header(image) + image);
+  write_file_atomically(file, checkpoint_header(image) + image);
 }
 
 int checkpoint_dimension(const std::filesystem::path& file) {
@@ -231,6 +246,23 @@ void read_particles(const H5::Group& group, Particles<Dim>& particles, const std
     array.resize(dims[0]);
     dataset.read(array.data(), element_type<T>());
   });
+  // Every run has particles and these arrays of them (the others depend on the scene, which the resume
+  // compares): without one there is no state to continue, nor one the state hash can be formed of.
+  if (particles.position.empty() || particles.velocity.empty() || particles.mass.empty() ||
+      particles.reference_volume.empty() || particles.J.empty() || particles.id.empty())
+    throw CheckpointError(
+        fmt::format("{}: /particles lacks one of the arrays every run has (position, velocity, mass, "
+                    "reference_volume, J, id)",
+                    file.string()));
+  // The ids are 0..n-1 in some order (a run seeds them so and re-sorting permutes them); the probes index
+  // with them.
+  std::vector<bool> seen(particles.id.size(), false);
+  for (const std::uint32_t id : particles.id) {
+    if (id >= seen.size() || seen[id])
+      throw CheckpointError(fmt::format("{}: /particles/id holds {}, which is not one of 0..{} once",
+                                        file.string(), id, seen.size() - 1));
+    seen[id] = true;
+  }
 }
 
 void read_observers(const H5::Group& observers, ObserverMemory& memory, const std::string& image,
@@ -267,6 +299,13 @@ Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file) {
     checkpoint.clock.step = read_scalar<std::int64_t>(h5, "step", H5::PredType::NATIVE_INT64);
     checkpoint.clock.time = read_scalar<double>(h5, "time", H5::PredType::NATIVE_DOUBLE);
     checkpoint.clock.last_dt = read_scalar<double>(h5, "last_dt", H5::PredType::NATIVE_DOUBLE);
+    // A clock no run has (the probes and the series count the steps on from it).
+    const Clock& clock = checkpoint.clock;
+    if (!(clock.step >= 0 && static_cast<double>(clock.step) <= kMaxSteps) ||
+        !(std::isfinite(clock.time) && clock.time >= 0.0) ||
+        !(std::isfinite(clock.last_dt) && clock.last_dt >= 0.0))
+      throw CheckpointError(fmt::format("{}: a clock no run has (step {}, t = {} s, last dt {} s)",
+                                        file.string(), clock.step, clock.time, clock.last_dt));
     checkpoint.dissipated_energy = read_scalar<double>(h5, "dissipated_energy", H5::PredType::NATIVE_DOUBLE);
     checkpoint.initial_energy = read_scalar<double>(h5, "initial_energy", H5::PredType::NATIVE_DOUBLE);
     checkpoint.resorts = read_scalar<std::uint64_t>(h5, "resorts", H5::PredType::NATIVE_UINT64);

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/simulation/stage_observer.h"
@@ -41,6 +42,12 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint<Dim>& 
 // or dimension, or when its particles do not hash to the state hash it records.
 template <int Dim>
 Checkpoint<Dim> read_checkpoint(const std::filesystem::path& file);
+
+// A checkpoint file is this many bytes of header (its format, the digest and size of what follows), then
+// an HDF5 image. checkpoint_header(image) is the header write_checkpoint puts before `image`: a tool that
+// must make a file the reader verifies (the fuzzer's damaged but sealed inputs) seals it with that.
+inline constexpr std::size_t checkpoint_header_bytes = 512;
+std::string checkpoint_header(std::string_view image);
 
 // The dimension a checkpoint file holds (IoError when it is not a readable checkpoint).
 int checkpoint_dimension(const std::filesystem::path& file);

@@ -81,6 +81,12 @@ struct Start {
       throw CheckpointError(
           fmt::format("{}: not a checkpoint of this run ({})", options.resume_from.string(), why));
     sim.restore(checkpoint->particles, checkpoint->clock, checkpoint->dissipated_energy, checkpoint->resorts);
+    // No step can follow a particle that is not finite or is outside the domain (the transfers would take
+    // grid nodes outside the grid): such a state is refused, as a run stops at it.
+    if (const StateMeasures& measures = sim.measures(); measures.state_unusable)
+      throw CheckpointError(fmt::format("{}: a state no step can follow (particle {}: {})",
+                                        options.resume_from.string(), measures.blow_up_particle_id,
+                                        measures.blow_up_reason));
     // Resuming past the end time would only rewrite the run's summary with a shorter one.
     if (sim.reached_end_time())
       throw SceneError("end_time",
@@ -150,6 +156,20 @@ class CaseRun {
     if (!observers_.empty()) sim_.set_observer(&observers_, needs);
   }
 
+  // The probes' memory from the checkpoint. Memory this kickscope's probes do not keep for this scene (an
+  // entry missing or of another type, an array of another length) is refused naming the checkpoint.
+  void load_probes() {
+    try {
+      probes_->load(start_.checkpoint->observers, sim_, events_->kept());
+    } catch (const nlohmann::json::exception& error) {
+      throw CheckpointError(fmt::format("{}: the probes' memory is not what they keep ({})",
+                                        options_.resume_from.string(), error.what()));
+    } catch (const std::invalid_argument& error) {
+      throw CheckpointError(fmt::format("{}: the probes' memory is not what they keep ({})",
+                                        options_.resume_from.string(), error.what()));
+    }
+  }
+
   // A resumed run continues its series and events from the checkpoint's step (unless the options ask for
   // new ones, as a replay does); its frames go to a file of their own (the first run's stay as they were).
   void open_outputs() {
@@ -165,7 +185,7 @@ class CaseRun {
     else
       series_.emplace(series_file, columns);
     events_.emplace(options_.out_dir / "events.jsonl", continued_);
-    if (probes_ && start_.checkpoint) probes_->load(start_.checkpoint->observers, sim_, events_->kept());
+    if (probes_ && start_.checkpoint) load_probes();
     event_lines_.emplace(events_->kept().size());
     checkpoints_.emplace(options_.out_dir, scene_.output, start_.initial_energy);
     frames_.emplace(options_.out_dir, Dim, frame_stem_);
@@ -401,8 +421,10 @@ std::filesystem::path newest_usable_checkpoint(const std::filesystem::path& run_
   }
   const std::string bound =
       at_most < std::numeric_limits<std::int64_t>::max() ? fmt::format(" at or before step {}", at_most) : "";
-  throw CheckpointError(fmt::format("cannot resume (or replay): no usable checkpoint{} in {} (it has {})",
-                                    bound, (run_dir / "checkpoints").string(), files.size()));
+  // Why the newest was refused: the reason a caller that stops here can show (the rest are in `skipped`).
+  const std::string newest = skipped.empty() ? "" : "; the newest refused: " + skipped.front();
+  throw CheckpointError(fmt::format("cannot resume (or replay): no usable checkpoint{} in {} (it has {}{})",
+                                    bound, (run_dir / "checkpoints").string(), files.size(), newest));
 }
 
 nlohmann::json checkpoint_scene(const std::filesystem::path& checkpoint) {

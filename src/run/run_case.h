@@ -60,8 +60,8 @@ RunOutcome run_scene(const Scene& scene, const RunOptions& options, const ExtraO
 void check_usable_checkpoint(const std::filesystem::path& run_dir, const std::filesystem::path& checkpoint);
 // The newest checkpoint of DIR/checkpoints at or before step `at_most` that check_usable_checkpoint
 // accepts; those skipped on the way (corrupt, truncated, unreadable for any reason, or of another scene)
-// are named in `skipped`. Throws CheckpointError when there is none: a resume or a replay never starts
-// over.
+// are named in `skipped`. Throws CheckpointError when there is none, saying why the newest was refused: a
+// resume or a replay never starts over.
 std::filesystem::path newest_usable_checkpoint(
     const std::filesystem::path& run_dir, std::vector<std::string>& skipped,
     std::int64_t at_most = std::numeric_limits<std::int64_t>::max());
