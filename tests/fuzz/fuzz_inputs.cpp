@@ -1,20 +1,24 @@
 // A seeded mutation fuzzer over kickscope's inputs: `kickscope_fuzz TARGET SECONDS [SEED]`, TARGET one of
 // scene, set, matrix, expectation, checkpoint. It starts from the shipped files (cases/, their --set
 // paths, a checkpoint it writes), mutates them (bytes, JSON values, structure) and feeds each input to
-// the reader. An input must be accepted or refused with the layer's error (SceneError, CheckpointError);
-// any other exception, a crash, an input taking longer than kInputSeconds (a hang) or an allocation past
-// the address-space limit (std::bad_alloc) fails the run. Accepted scenes of modest size are stepped. The
-// same seed gives the same inputs. It prints the inputs tried and their outcomes.
+// the reader (a checkpoint also to a resume). An input must be accepted or refused with the layer's error
+// (SceneError, CheckpointError); any other exception, a crash, an input taking longer than kInputSeconds
+// (a hang) or an allocation past the address-space limit (std::bad_alloc) fails the run. Accepted scenes
+// of modest size are stepped. The same seed gives the same inputs. It prints the inputs tried and their
+// outcomes.
+#include <fmt/format.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <random>
 #include <string>
@@ -26,8 +30,10 @@
 #include "engine/scene/scene.h"
 #include "engine/scene/scene_limits.h"
 #include "engine/simulation/simulation.h"
+#include "engine/state/state_hash.h"
 #include "io/checkpoint_hdf5.h"
 #include "io/io_error.h"
+#include "log/log.h"
 #include "run/run_case.h"
 #include "sweep/sweep_matrix.h"
 
@@ -290,34 +296,253 @@ Target file_target(const fs::path& source, const fs::path& work, const std::stri
   };
 }
 
-Target checkpoint_target(const fs::path& source, const fs::path& work) {
-  const fs::path run = work / "run";
-  ks::run_case(ks::load_scene(source / "cases" / "column_oscillation.json",
-                              {"output.checkpoint_interval=20", "output.frame_interval=0", "end_time=0.01"}),
-               {.out_dir = run, .case_name = "column", .threads = 1});
-  const fs::path original = ks::list_checkpoints(run / "checkpoints").back();
-  auto bytes = std::make_shared<std::string>(read_text(original));
-  const fs::path file = run / "checkpoints" / ks::checkpoint_name(ks::checkpoint_step(original) + 1000);
-  return [bytes, file, run](Mutator& mutator, Tally& tally) {
-    std::string damaged = *bytes;
+// The checkpoint target feeds the reader three classes of input, drawn in turn:
+//   stale digest   the file's bytes damaged, its header as it was: the digest must refuse it;
+//   sealed bytes   the HDF5 image's bytes damaged, then the header rewritten for them (checkpoint_header,
+//                  as the writer does): HDF5 and the reader parse a damaged image that passes the digest;
+//   sealed content the checkpoint read, a field of it changed (the scene's JSON, the probes' memory, a
+//                  particle array's size or values, the clock, the state hash), and written back by
+//                  write_checkpoint, mostly with the state hash recomputed for the changed particles, so
+//                  that what follows the digest (the scene comparison, the probes' loading, the run) sees
+//                  content no run wrote.
+// A sealed input is resumed as `kickscope run --resume DIR` does, for a step or two past its checkpoint:
+// refused (CheckpointError, SceneError), fallen back to the intact checkpoint before it, or run.
+class CheckpointTarget {
+ public:
+  CheckpointTarget(const fs::path& source, const fs::path& work)
+      : run_(work / "run"), resume_(work / "resume") {
+    ks::run_case(
+        ks::load_scene(source / "cases" / "column_oscillation.json",
+                       {"output.checkpoint_interval=20", "output.frame_interval=0", "end_time=0.01"}),
+        {.out_dir = run_, .case_name = "column", .threads = 1, .log_file = ""});
+    const std::vector<fs::path> files = ks::list_checkpoints(run_ / "checkpoints");
+    newest_ = files.back();
+    older_ = files[files.size() - 2];
+    bytes_ = read_text(newest_);
+    checkpoint_ = ks::read_checkpoint<2>(newest_);
+  }
+
+  void operator()(Mutator& mutator, Tally& tally) {
+    switch (mutator.below(3)) {
+      case 0:
+        stale_digest(mutator, tally);
+        break;
+      case 1: {
+        const std::size_t header = ks::checkpoint_header_bytes;
+        const std::string image = damaged(mutator, bytes_.substr(header));
+        resume(ks::checkpoint_header(image) + image, "sealed bytes", tally);
+        break;
+      }
+      default:
+        sealed_content(mutator, tally);
+    }
+  }
+
+ private:
+  // `bytes` with a range zeroed or set to 0xff, or bits flipped, and sometimes cut short.
+  static std::string damaged(Mutator& mutator, std::string bytes) {
     if (mutator.chance(0.2)) {
-      const std::size_t at = mutator.below(damaged.size());
-      std::fill_n(damaged.begin() + at, std::min<std::size_t>(1 + mutator.below(4096), damaged.size() - at),
+      const std::size_t at = mutator.below(bytes.size());
+      std::fill_n(bytes.begin() + at, std::min<std::size_t>(1 + mutator.below(4096), bytes.size() - at),
                   mutator.chance(0.5) ? '\0' : '\xff');
     } else {
       for (std::size_t k = 1 + mutator.below(8); k > 0; --k)
-        damaged[mutator.below(damaged.size())] ^= static_cast<char>(1 << mutator.below(8));
+        bytes[mutator.below(bytes.size())] ^= static_cast<char>(1 << mutator.below(8));
     }
-    if (mutator.chance(0.1)) damaged.resize(mutator.below(damaged.size()));
-    write_text(file, damaged);
+    if (mutator.chance(0.1)) bytes.resize(mutator.below(bytes.size()));
+    return bytes;
+  }
+
+  void stale_digest(Mutator& mutator, Tally& tally) {
+    const std::string bytes = damaged(mutator, bytes_);
+    const fs::path file = run_ / "checkpoints" / ks::checkpoint_name(ks::checkpoint_step(newest_) + 1000);
+    write_text(file, bytes);
     try {
-      ks::check_usable_checkpoint(run, file);
-      tally.count(damaged == *bytes ? "accepted (unchanged)" : "ACCEPTED DAMAGED");
+      ks::check_usable_checkpoint(run_, file);
+      tally.count(bytes == bytes_ ? "stale digest: accepted (unchanged)" : "stale digest: ACCEPTED DAMAGED");
     } catch (const ks::CheckpointError&) {
-      tally.count("refused (CheckpointError)");
+      tally.count("stale digest: refused (CheckpointError)");
     }
     fs::remove(file);
-  };
+  }
+
+  // One field of the checkpoint changed; the state hash mostly recomputed for what was changed.
+  void sealed_content(Mutator& mutator, Tally& tally) {
+    ks::Checkpoint<2> checkpoint = checkpoint_;
+    for (std::size_t k = 1 + mutator.below(2); k > 0; --k) {
+      switch (mutator.below(10)) {
+        case 0:  // the scene, anywhere (a resume compares all of it but end_time and probes.policy)
+          checkpoint.scene = mutator.mutate_json(std::move(checkpoint.scene));
+          break;
+        case 1:  // the keys a resume may change
+          if (!checkpoint.scene.is_object()) break;
+          if (mutator.chance(0.5))
+            checkpoint.scene["end_time"] = mutator.interesting_value();
+          else if (checkpoint.scene["probes"].is_object())
+            checkpoint.scene["probes"]["policy"] = mutator.interesting_value();
+          break;
+        case 2:
+        case 3:  // the probes' other memory
+          checkpoint.observers.values = mutator.mutate_json(std::move(checkpoint.observers.values));
+          break;
+        case 4: {  // the probes' per-particle memory: an array resized, dropped, added or its values
+          auto& arrays = checkpoint.observers.arrays;
+          auto it = std::next(arrays.begin(), static_cast<std::ptrdiff_t>(mutator.below(arrays.size())));
+          if (mutator.chance(0.15)) {
+            arrays.erase(it);
+          } else if (mutator.chance(0.1)) {
+            arrays["scan.unknown"] = std::vector<double>(mutator.below(1000), 1.0);
+          } else if (mutator.chance(0.5)) {
+            it->second.resize(resized(mutator, it->second.size()), 1.0);
+          } else if (!it->second.empty()) {
+            it->second[mutator.below(it->second.size())] = edge_number(mutator);
+          }
+          break;
+        }
+        case 5: {  // a particle array resized, emptied or its values changed
+          std::vector<std::function<void()>> edits;
+          const std::size_t n = checkpoint.particles.size();
+          const std::size_t size = resized(mutator, n);
+          checkpoint.particles.for_each_typed_array([&](const char*, auto& array) {
+            if (array.empty()) return;
+            edits.push_back([&array, size] {
+              const auto first = array.front();
+              array.resize(size, first);
+            });
+            edits.push_back([&array] { array.clear(); });
+          });
+          edits[mutator.below(edits.size())]();
+          break;
+        }
+        case 6: {  // every particle array to one new size
+          const std::size_t size = resized(mutator, checkpoint.particles.size());
+          checkpoint.particles.for_each_typed_array([&](const char*, auto& array) {
+            if (array.empty()) return;
+            const auto first = array.front();
+            array.resize(size, first);
+          });
+          break;
+        }
+        case 7: {  // particle values no run makes: positions, masses, ids
+          ks::Particles<2>& particles = checkpoint.particles;
+          const std::size_t n = particles.size();
+          switch (mutator.below(3)) {
+            case 0:
+              if (n > 0) particles.position[mutator.below(n)][mutator.below(2)] = edge_number(mutator);
+              break;
+            case 1:
+              if (!particles.mass.empty())
+                particles.mass[mutator.below(particles.mass.size())] = edge_number(mutator);
+              break;
+            default:
+              if (!particles.id.empty())
+                particles.id[mutator.below(particles.id.size())] =
+                    mutator.chance(0.5) ? 0xffffffffu : static_cast<std::uint32_t>(n);
+          }
+          break;
+        }
+        case 8: {  // the clock and the energies
+          const double number = edge_number(mutator);
+          switch (mutator.below(6)) {
+            case 0:
+              checkpoint.clock.step = mutator.chance(0.5) ? -1 : std::numeric_limits<std::int64_t>::max();
+              break;
+            case 1:
+              checkpoint.clock.time = number;
+              break;
+            case 2:
+              checkpoint.clock.last_dt = number;
+              break;
+            case 3:
+              checkpoint.dissipated_energy = number;
+              break;
+            case 4:
+              checkpoint.initial_energy = number;
+              break;
+            default:
+              checkpoint.resorts = std::numeric_limits<std::uint64_t>::max();
+          }
+          break;
+        }
+        default:  // the state hash or the version as text no writer gives
+          if (mutator.chance(0.5))
+            checkpoint.state_hash = mutator.mutate_bytes(checkpoint.state_hash);
+          else
+            checkpoint.version = mutator.mutate_bytes(checkpoint.version);
+      }
+    }
+    if (mutator.chance(0.8) && !checkpoint.particles.position.empty())
+      checkpoint.state_hash = ks::hash_hex(ks::hash_state(checkpoint.particles, checkpoint.clock));
+    const fs::path file = resume_ / "sealed.h5";
+    fs::create_directories(resume_);
+    try {
+      ks::write_checkpoint(file, checkpoint);
+    } catch (const std::exception&) {  // content the writer cannot take (a scene that is not an object)
+      tally.count("sealed content: not writable");
+      return;
+    }
+    resume(read_text(file), "sealed content", tally);
+  }
+
+  static std::size_t resized(Mutator& mutator, std::size_t n) {
+    const std::size_t sizes[] = {0, 1, n - 1, n + 1, 2 * n, n / 2};
+    return sizes[mutator.below(std::size(sizes))];
+  }
+
+  static double edge_number(Mutator& mutator) {
+    static const double numbers[] = {0.0,
+                                     -1.0,
+                                     1e308,
+                                     -1e308,
+                                     5e-324,
+                                     1e9,
+                                     -1e-3,
+                                     std::numeric_limits<double>::quiet_NaN(),
+                                     std::numeric_limits<double>::infinity()};
+    return numbers[mutator.below(std::size(numbers))];
+  }
+
+  // A copy of the run whose newest checkpoint is `bytes` (the intact one before it kept), resumed as
+  // `kickscope run --resume` does for at most two steps past the checkpoint it chooses.
+  void resume(const std::string& bytes, const std::string& mode, Tally& tally) {
+    fs::remove_all(resume_);
+    fs::create_directories(resume_ / "checkpoints");
+    for (const char* name : {"scene.json", "series.csv", "events.jsonl"})
+      fs::copy_file(run_ / name, resume_ / name);
+    fs::copy_file(older_, resume_ / "checkpoints" / older_.filename());
+    write_text(resume_ / "checkpoints" / newest_.filename(), bytes);
+    try {
+      std::vector<std::string> skipped;
+      const fs::path checkpoint = ks::newest_usable_checkpoint(resume_, skipped);
+      const json scene = ks::checkpoint_scene(checkpoint);
+      ks::parse_scene(scene, {}, "resumed");  // the scene as a resume reads it, its end time included
+      const ks::Checkpoint<2> read = ks::read_checkpoint<2>(checkpoint);
+      const std::string end =
+          fmt::format("end_time={:.17g}", read.clock.time + 1.5 * checkpoint_.clock.last_dt);
+      ks::run_case(ks::parse_scene(scene, {end}, "resumed"), {.out_dir = resume_,
+                                                              .case_name = "resumed",
+                                                              .threads = 1,
+                                                              .resume_from = checkpoint,
+                                                              .log_file = ""});
+      if (checkpoint == resume_ / "checkpoints" / older_.filename())
+        tally.count(mode + ": refused, resumed from the intact one before it");
+      else
+        tally.count(mode + (bytes == bytes_ ? ": resumed (unchanged)" : ": resumed"));
+    } catch (const ks::CheckpointError&) {
+      tally.count(mode + ": refused (CheckpointError)");
+    } catch (const ks::SceneError&) {
+      tally.count(mode + ": refused (SceneError)");
+    }
+  }
+
+  fs::path run_, resume_, newest_, older_;
+  std::string bytes_;
+  ks::Checkpoint<2> checkpoint_;
+};
+
+Target checkpoint_target(const fs::path& source, const fs::path& work) {
+  auto target = std::make_shared<CheckpointTarget>(source, work);
+  return [target](Mutator& mutator, Tally& tally) { (*target)(mutator, tally); };
 }
 
 Target make_target(const std::string& name, const fs::path& source, const fs::path& work) {
@@ -347,7 +572,8 @@ int main(int argc, char** argv) {
   fs::create_directories(work);
   std::fprintf(stderr, "kickscope_fuzz %s: inputs in %s (left there when one crashes)\n", name.c_str(),
                work.c_str());
-  std::freopen("/dev/null", "w", stdout);  // the runs' own lines; the figures go to stderr
+  std::freopen("/dev/null", "w", stdout);                // the runs' own lines; the figures go to stderr
+  ks::configure_logging({.level = spdlog::level::off});  // a resume's warnings, once per input
   Mutator mutator(seed);
   Tally tally;
   int failures = 0;
