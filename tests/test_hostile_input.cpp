@@ -15,7 +15,6 @@
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
 #include "io/checkpoint_hdf5.h"
-#include "run/run_case.h"
 #include "support.h"
 #include "sweep/sweep_matrix.h"
 
@@ -62,12 +61,15 @@ std::string refused_at(const json& document, const std::vector<std::string>& ove
   return "(accepted)";
 }
 
-// A short run with checkpoints every 20 steps (column_oscillation: 2 x 20 cells).
+// A short run with checkpoints every 20 steps (column_oscillation: 2 x 20 cells), by the binary under
+// test, so that its replays and resumes read the checkpoints it writes.
 fs::path short_run(const fs::path& dir) {
-  const ks::Scene scene =
-      ks::load_scene(case_path("column_oscillation"),
-                     {"output.checkpoint_interval=20", "output.frame_interval=0", "end_time=0.01"});
-  ks::run_case(scene, {.out_dir = dir, .case_name = "column", .threads = 1});
+  const std::string command =
+      shell_quoted(KICKSCOPE_BINARY) + " run " + shell_quoted(case_path("column_oscillation")) + " --out " +
+      shell_quoted(dir.string()) +
+      " --set output.checkpoint_interval=20 --set output.frame_interval=0 --end-time 0.01"
+      " --threads 1 > /dev/null 2>&1";
+  REQUIRE(std::system(command.c_str()) == 0);
   return dir;
 }
 
@@ -157,6 +159,9 @@ TEST_CASE("scenes that would make no particles, or too many, are refused naming 
   CHECK(refused_at(scene, {"bodies[0].max=[0.604,0.4]"}) == "bodies[0]");  // thinner than h / 2
   CHECK(refused_at(scene, {"domain.cell_size=1e-5"}) == "domain.cell_size");  // 2e10 nodes
   CHECK(refused_at(scene, {"domain.cell_size=1e300"}) == "domain.cell_size");  // 0 cells
+  // 1e-30 / 1e300 underflows to exactly 0 cells, a whole number, with the body inside the domain.
+  CHECK(refused_at(scene, {"domain.size=[1e-30,1e-30]", "domain.cell_size=1e300", "bodies[0].min=[0,0]",
+                           "bodies[0].max=[1e-30,1e-30]"}) == "domain.cell_size");
 }
 
 TEST_CASE("a time step or frame interval that cannot advance the clock is refused", "[hostile][scene]") {
@@ -198,9 +203,17 @@ TEST_CASE("deep nesting and long --set paths are refused, not a crash", "[hostil
   CHECK_THROWS_WITH(ks::load_scene(folder.path / "deep.json"), Catch::Contains("nested at most 64 levels"));
   CHECK_THAT(refused_at(dam_break(), {"description=" + deep}), Catch::StartsWith("--set description: [0]"));
   CHECK(refused_at(dam_break(), {std::string(30000, 'a') + "=1"}) == "--set");
-  std::ofstream(folder.path / "summary.json") << deep;
-  const Outcome outcome = kickscope(folder.path, "compare " + shell_quoted(folder.path.string()) + " --no-plots");
+  // A run's own summary with the deep value inside its metrics, which compare copies and compares.
+  const fs::path run = short_run(folder.path / "run");
+  std::string summary = ks_test::read_text(run / "summary.json");
+  const std::size_t metrics = summary.find("\"metrics\": {");
+  REQUIRE(metrics != std::string::npos);
+  summary.insert(metrics + std::string("\"metrics\": {").size(), "\"deep\": " + deep + ", ");
+  std::ofstream(run / "summary.json", std::ios::trunc) << summary;
+  const Outcome outcome = kickscope(folder.path, "compare " + shell_quoted(run.string()) + " --no-plots");
+  INFO(outcome.output.substr(0, 300));
   CHECK(outcome.exit_code == 2);
+  CHECK_THAT(outcome.output, Catch::Contains("nested at most 64 levels"));
 }
 
 TEST_CASE("a sweep matrix of too many combinations is refused before any is made", "[hostile][sweep]") {
@@ -269,11 +282,15 @@ TEST_CASE("bad command lines exit 2 with a message, and write nothing", "[hostil
   CHECK_FALSE(fs::exists(out));
 
   const fs::path runs = short_run(folder.path / "run");
-  for (const char* args : {" --event 0 --lead -1000", " --event 0 --trace-steps -1", " --event 0 --margin -1"}) {
-    const Outcome outcome = kickscope(folder.path, "replay " + shell_quoted(runs.string()) + args);
-    INFO(args << ": " << outcome.output);
+  for (const char* option : {"--lead -1000", "--trace-steps -1", "--margin -1"}) {
+    const Outcome outcome =
+        kickscope(folder.path, "replay " + shell_quoted(runs.string()) + " --event 0 " + option);
+    INFO(option << ": " << outcome.output);
     CHECK(outcome.exit_code == 2);
-    CHECK(outcome.output.size() < 200);  // no 300-digit bound
+    // The option is refused itself (before the event is looked for), with its bound, not a 300-digit one.
+    CHECK_THAT(outcome.output,
+               Catch::StartsWith(std::string(option).substr(0, std::string(option).find(' '))));
+    CHECK(outcome.output.size() < 200);
   }
 }
 
@@ -295,8 +312,11 @@ TEST_CASE("a replay of a run whose series cannot be read fails instead of compar
   TemporaryFolder folder("kickscope-hostile-series");
   const fs::path run = short_run(folder.path / "run");
   std::ofstream(run / "series.csv", std::ios::trunc) << "garbage\n";
-  const Outcome outcome = kickscope(folder.path, "replay " + shell_quoted(run.string()) + " --from 20 --to 40");
+  // From a checkpoint the run keeps (the ring holds the newest five: steps 40 to 120).
+  const Outcome outcome =
+      kickscope(folder.path, "replay " + shell_quoted(run.string()) + " --from 40 --to 60");
   INFO(outcome.output);
   CHECK(outcome.exit_code == 1);
   CHECK_THAT(outcome.output, !Catch::Contains("all equal"));
+  CHECK_THAT(outcome.output, Catch::Contains("series.csv: not a run's series"));
 }
