@@ -50,8 +50,10 @@ def main():
         expected = {name: (straight / name).read_bytes() for name in ("series.csv", "events.jsonl")}
         expected_hash = json.loads((straight / "summary.json").read_text())["state_hash"]
         events = expected["events.jsonl"].count(b"\n")
-        deadline = time.monotonic() + budget
-        while time.monotonic() < deadline:
+        # Cycles until the budget is spent and at least 5 kills are in (a slow machine runs over the budget
+        # for them, up to three times it).
+        start = time.monotonic()
+        while (time.monotonic() - start < budget or figures["kills"] < 5) and time.monotonic() - start < 3 * budget:
             figures["cycles"] += 1
             out = work / f"cycle-{figures['cycles']}"
             command = [binary, "run", case, "--out", str(out)] + ARGS
@@ -96,10 +98,10 @@ def main():
         shutil.rmtree(work, ignore_errors=True)
     print(f"straight run {straight_seconds:.1f} s, {events} events, state hash {expected_hash}")
     print(", ".join(f"{key} {value}" for key, value in figures.items()))
+    if figures["kills"] < 5:
+        failures.append("fewer than 5 kills in three times the budget: too few to say anything")
     for failure in failures:
         print("FAILED:", failure)
-    if figures["kills"] < 5:
-        failures.append("fewer than 5 kills: the budget is too short to say anything")
     print(f"fault: {figures['cycles'] - len(failures)} passed, {len(failures)} failed")
     return 0 if not failures else 1
 
