@@ -8,7 +8,8 @@
 //     P(J), stress -P I + viscous(L), mass, volume J V0, cell, the stencil's base node and weights; at
 //     after_g2p also the acceleration (v after G2P - v before) / dt.
 //   nodes, at after_p2g (the grid as P2G left it): mass, momentum, velocity p/m, total force and its
-//     split: pressure -sum V sigma_pressure grad w, viscous -sum V tau grad w, gravity sum w m g, and
+//     split: pressure -sum V sigma_pressure g, viscous -sum V tau g (g = grad w, or MLS-MPM's
+//     w D^-1 (x_i - x_p) under solver.force mls, as engine/transfers/p2g.h), gravity sum w m g, and
 //     boundary = total - the three (what the walls' mirror images put in); at after_grid_update:
 //     velocity_new, acceleration (v_new - v) / dt, accelerated (0 where the small-mass rule held the
 //     node). The grid is unchanged after that (MUSL's remap aside) and cleared at end_of_step.
@@ -31,6 +32,7 @@
 #include "engine/materials/newtonian_viscosity.h"
 #include "engine/simulation/simulation.h"
 #include "engine/simulation/stage_observer.h"
+#include "engine/transfers/p2g.h"
 
 namespace ks {
 
@@ -340,6 +342,7 @@ void TraceRecorder<Dim>::record_nodes_after_p2g(const Simulation<Dim>& sim) {
   const std::vector<Mat<Dim>>& L = sim.velocity_gradient();
   const double mu = sim.material().viscosity;
   const int reach = kernel_support(sim.kernel());
+  const bool mls = sim.scene().solver.force == ForceKind::mls;
   std::visit(
       [&](const auto& kernel) {
         for (std::size_t p = 0; p < particles.size(); ++p) {
@@ -352,17 +355,22 @@ void TraceRecorder<Dim>::record_nodes_after_p2g(const Simulation<Dim>& sim) {
           if (mu > 0.0)
             viscous_part = (particles.J[p] * particles.reference_volume[p]) * viscous_stress(L[p], mu);
           const Mat<Dim> pressure_part = volume_stress[p] - viscous_part;
-          const Stencil<Dim, std::decay_t<decltype(kernel)>> stencil(kernel, x, grid.h, grid.cells);
+          using Kernel = std::decay_t<decltype(kernel)>;
+          const Stencil<Dim, Kernel> stencil(kernel, x, grid.h, grid.cells);
           const int base = grid.index(stencil.base);
-          stencil.for_each_node(grid.stride,
-                                [&](int offset, double w, const Vec<Dim>& grad_w, const Vec<Dim>&) {
-                                  const int i = base + offset;
-                                  if (i < first || i > last || slot[i - first] < 0) return;
-                                  const int k = slot[i - first];
-                                  pressure[k] -= pressure_part * grad_w;
-                                  viscous[k] -= viscous_part * grad_w;
-                                  gravity[k] += w * particles.mass[p] * sim.gravity();
-                                });
+          stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>& grad_w,
+                                                 const Vec<Dim>& dx) {
+            const int i = base + offset;
+            if (i < first || i > last || slot[i - first] < 0) return;
+            const int k = slot[i - first];
+            // The stress's direction at the node by the run's force form (engine/transfers/p2g.h).
+            Vec<Dim> direction = grad_w;
+            if constexpr (constant_inertia<Kernel>)
+              if (mls) direction = stress_force_direction<ForceKind::mls, Kernel>(w, grad_w, dx, 1.0 / grid.h);
+            pressure[k] -= pressure_part * direction;
+            viscous[k] -= viscous_part * direction;
+            gravity[k] += w * particles.mass[p] * sim.gravity();
+          });
         }
       },
       sim.kernel());

@@ -111,6 +111,22 @@ TEST_CASE("a released column rings with the quarter-wave period 4 H / c, converg
   CHECK(fine.error_vs_continuum() < coarse.error_vs_continuum());
 }
 
+// MLS-MPM's force and velocity gradient (Hu et al. 2018) ring with the same quarter-wave period.
+TEST_CASE("a released column rings with the quarter-wave period under MLS-MPM's force, converging as h halves",
+          "[verification][mls]") {
+  SingleThread single_thread;
+  const PeriodMeasurement coarse = measure_period({"solver.force=mls"});
+  const PeriodMeasurement fine = measure_period({"solver.force=mls", "domain.cell_size=0.005"});
+  INFO("4 H / c = " << coarse.quarter_wave << " s, continuum 1D period " << coarse.continuum << " s");
+  INFO("h = 1 cm:  T = " << coarse.period << " s, error vs 4 H / c " << coarse.error_vs_quarter_wave()
+                         << ", vs continuum " << coarse.error_vs_continuum());
+  INFO("h = 5 mm:  T = " << fine.period << " s, error vs 4 H / c " << fine.error_vs_quarter_wave()
+                         << ", vs continuum " << fine.error_vs_continuum());
+  CHECK(coarse.error_vs_quarter_wave() < 0.03);
+  CHECK(fine.error_vs_quarter_wave() < 0.03);
+  CHECK(fine.error_vs_continuum() < coarse.error_vs_continuum());
+}
+
 namespace {
 
 // Half the range of the signal over [from, to): the amplitude of a ringing whose higher harmonics have died.

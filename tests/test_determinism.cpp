@@ -152,7 +152,8 @@ TEST_CASE("the dam break is bit-identical at every step on 1 and 2 threads, and 
 TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 threads", "[determinism]") {
   // Each variant runs its own stage code: FLIP's subtraction, XPIC's extra G2P/P2G passes, MUSL's remap,
   // USF's early strain update of a full F, the cell-J (and its diffusion), packing and nodal-pressure passes,
-  // the GIMP stencil. 0.1 s, about 500 steps, is past the first re-sorts and into the collapse.
+  // the GIMP stencil, MLS-MPM's force and velocity gradient. 0.1 s, about 500 steps, is past the first
+  // re-sorts and into the collapse.
   const Variant variant = GENERATE(values<Variant>({
       {"flip", {"solver.transfer=flip"}},
       {"xpic(2)", {"solver.transfer=xpic", "solver.xpic_order=2"}},
@@ -168,6 +169,9 @@ TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 thread
         "solver.cell_J_diffusion=0.25"}},
       {"pressure_smoothing", {"solver.stabilization=pressure_smoothing"}},
       {"gimp", {"solver.kernel=gimp"}},
+      {"MLS-MPM", {"solver.force=mls"}},
+      {"MLS-MPM with bspline3, musl and F", {"solver.force=mls", "solver.kernel=bspline3", "solver.scheme=musl", "solver.deformation=F"}},
+      {"MLS-MPM with usf", {"solver.force=mls", "solver.scheme=usf"}},
   }));
   std::vector<std::string> overrides{"end_time=0.1", "output.frame_interval=0"};
   overrides.insert(overrides.end(), variant.overrides.begin(), variant.overrides.end());

@@ -175,6 +175,27 @@ TEST_CASE("a cell-to-cell J diffusion is refused outside [0, 0.25] and without c
   CHECK_THAT(alone.expected(), Catch::Contains("cell_J"));
 }
 
+TEST_CASE("MLS-MPM's force is taken with APIC and a B-spline only, from the file or from --set",
+          "[scene][bad input]") {
+  CHECK(parse(minimal_scene()).resolved["solver"]["force"] == "gradient");
+  for (const char* kernel : {"bspline2", "bspline3"}) {
+    const ks::Scene scene = parse(minimal_scene(), {"solver.force=mls", std::string("solver.kernel=") + kernel});
+    CHECK(scene.solver.force == ks::ForceKind::mls);
+  }
+  for (const auto& [key, value] : {std::pair{"transfer", "flip"}, std::pair{"transfer", "pic"},
+                                   std::pair{"kernel", "gimp"}, std::pair{"kernel", "linear"}}) {
+    INFO("solver." << key << " " << value);
+    const ks::SceneError in_file =
+        refusal(with(with(minimal_scene(), "/solver/force", "mls"), std::string("/solver/") + key, value));
+    CHECK(in_file.path() == "solver.force");
+    CHECK_THAT(in_file.expected(), Catch::Contains(value) && Catch::Contains("\"apic\""));
+    CHECK(in_file.found() == "\"mls\"");
+    const ks::SceneError by_set = refusal(minimal_scene(), {"solver.force=mls", std::string("solver.") + key + "=" + value});
+    CHECK(by_set.path() == "solver.force");
+  }
+  CHECK(refusal(with(minimal_scene(), "/solver/force", "moving_least_squares")).path() == "solver.force");
+}
+
 TEST_CASE("an artificial bulk viscosity outside [0, 2] is refused", "[scene][bad input]") {
   CHECK(refusal(with(minimal_scene(), "/solver/bulk_viscosity", -0.1)).path() == "solver.bulk_viscosity");
   CHECK(refusal(with(minimal_scene(), "/solver/bulk_viscosity", 3.0)).expected() == "a number in [0, 2]");

@@ -113,9 +113,12 @@ PressureMismatch worst_cell_mean_mismatch(const ks::Simulation<Dim>& sim, double
 
 }  // namespace
 
-TEST_CASE("still water in 2D stays at rest for 0.5 s with pressures on the column weight", "[verification]") {
+namespace {
+
+// cases/still_water.json with `overrides`: at rest and on the column weight particle by particle.
+void check_still_water_2d(const std::vector<std::string>& overrides) {
   SingleThread single_thread;
-  const ks::Scene scene = ks::load_scene(case_path("still_water"));
+  const ks::Scene scene = ks::load_scene(case_path("still_water"), overrides);
   ks::Simulation<2> sim(scene);
   const double speed_bound = equilibrium_adjustment_speed(scene, sim.material());
   const double max_speed = run_to_end(sim);
@@ -133,6 +136,18 @@ TEST_CASE("still water in 2D stays at rest for 0.5 s with pressures on the colum
   INFO("worst particle: depth " << worst.depth << " m, P = " << worst.pressure
                                 << " Pa, column-weight P_hyd = " << worst.column_weight << " Pa");
   CHECK(worst.relative_error <= 0.02);
+}
+
+}  // namespace
+
+TEST_CASE("still water in 2D stays at rest for 0.5 s with pressures on the column weight", "[verification]") {
+  check_still_water_2d({});
+}
+
+// MLS-MPM's force (Hu et al. 2018): the discrete equilibrium of w_ip D^-1 (x_i - x_p) instead of grad w_ip.
+TEST_CASE("still water stays at rest with MLS-MPM's force, with pressures on the column weight",
+          "[verification][mls]") {
+  check_still_water_2d({"solver.force=mls"});
 }
 
 // The investigation's fix (reports/kinematic-anomaly.md): cell-averaged J with the gap-filling packing

@@ -80,13 +80,13 @@ ks::Particles<Dim> interior_particles(std::uint64_t seed) {
   return particles_at(positions, rng);
 }
 
-template <bool Apic, ks::P2GFields Fields, int Dim, class Kernel>
+template <bool Apic, ks::P2GFields Fields, ks::ForceKind Force = ks::ForceKind::gradient, int Dim, class Kernel>
 void scatter(const Kernel& kernel, const ks::Particles<Dim>& particles, ks::Grid<Dim>& grid,
              const std::vector<ks::Mat<Dim>>& volume_stress = {},
              const ks::Vec<Dim>& gravity = ks::Vec<Dim>::Zero()) {
   ks::ParticleBins<Dim> bins(grid);
   bins.build(particles.position, grid);
-  ks::p2g<Dim, Kernel, Apic, Fields>(kernel, particles, volume_stress, gravity, bins, grid);
+  ks::p2g<Dim, Kernel, Apic, Fields, Force>(kernel, particles, volume_stress, gravity, bins, grid);
 }
 
 // v_i = p_i / m_i where a node has mass, the way the stepper derives FLIP's v^n.
@@ -242,7 +242,7 @@ void check_apic_conserves_angular_momentum(const Kernel& kernel) {
         1e6 * relative_round_off * scale);
 }
 
-template <int Dim, class Kernel>
+template <int Dim, ks::ForceKind Force = ks::ForceKind::gradient, class Kernel>
 void check_p2g_force(const Kernel& kernel, bool with_stress) {
   const ks::Particles<Dim> particles = interior_particles<Dim>(14);
   ks::Vec<Dim> gravity = ks::Vec<Dim>::Zero();
@@ -258,10 +258,12 @@ void check_p2g_force(const Kernel& kernel, bool with_stress) {
     scale += particles.mass[p] * gravity.norm() + volume_stress[p].norm() * 2 * Dim / h;
   }
   ks::Grid<Dim> grid = cubic_grid<Dim>(cells);
-  scatter<false, force_only>(kernel, particles, grid, volume_stress, gravity);
+  scatter<false, force_only, Force>(kernel, particles, grid, volume_stress, gravity);
 
-  // Internal forces are equal and opposite (sum_i grad w_i = 0) and, for a symmetric stress, torque-free
-  // (sum_i x_i x V sigma grad w_i has components eps_kab (V sigma)_ba, as sum_i grad w_i x_i^T = I).
+  // Internal forces are equal and opposite (sum_i g_i = 0) and, for a symmetric stress, torque-free
+  // (sum_i x_i x V sigma g_i has components eps_kab (V sigma)_ba, as sum_i g_i x_i^T = I), for both forms
+  // g_i: grad w_i, and MLS's w_i D^-1 (x_i - x_p), whose sums are D^-1 sum_i w_i dx_i = 0 and
+  // D^-1 sum_i w_i dx_i (x_p + dx_i)^T = D^-1 D = I.
   ks::Vec<Dim> weight = ks::Vec<Dim>::Zero();
   Eigen::Vector3d gravity_torque = Eigen::Vector3d::Zero();
   for (std::size_t p = 0; p < particles.size(); ++p) {
@@ -297,7 +299,7 @@ ks::Particles<Dim> particles_anywhere(std::uint64_t seed) {
 // P2G's defining sums (p2g.h's header) written plainly over Stencil::for_each_node: the reference that an
 // optimised scatter must reproduce node by node.
 template <int Dim, class Kernel>
-void reference_p2g(const Kernel& kernel, const ks::Particles<Dim>& particles, bool apic,
+void reference_p2g(const Kernel& kernel, const ks::Particles<Dim>& particles, bool apic, bool mls,
                    const std::vector<ks::Mat<Dim>>& volume_stress, const ks::Vec<Dim>& gravity,
                    ks::Grid<Dim>& grid) {
   for (std::size_t p = 0; p < particles.size(); ++p) {
@@ -310,12 +312,15 @@ void reference_p2g(const Kernel& kernel, const ks::Particles<Dim>& particles, bo
                             const int i = base + offset;
                             grid.mass[i] += w * m;
                             grid.momentum[i] += w * m * (particles.velocity[p] + C * dx);
-                            grid.force[i] += w * m * gravity - volume_stress[p] * grad_w;
+                            // MLS-MPM: D_p = inertia_in_cells h^2 I for the B-splines.
+                            const ks::Vec<Dim> g =
+                                mls ? ks::Vec<Dim>(w * dx / (Kernel::inertia_in_cells * grid.h * grid.h)) : grad_w;
+                            grid.force[i] += w * m * gravity - volume_stress[p] * g;
                           });
   }
 }
 
-template <int Dim, bool Apic, class Kernel>
+template <int Dim, bool Apic, ks::ForceKind Force = ks::ForceKind::gradient, class Kernel>
 void check_p2g_matches_reference(const Kernel& kernel) {
   const ks::Particles<Dim> particles = particles_anywhere<Dim>(18);
   ks::Vec<Dim> gravity = ks::Vec<Dim>::Zero();
@@ -332,8 +337,8 @@ void check_p2g_matches_reference(const Kernel& kernel) {
   }
   constexpr ks::P2GFields all_fields{true, true, true};
   ks::Grid<Dim> grid = cubic_grid<Dim>(cells), reference = cubic_grid<Dim>(cells);
-  scatter<Apic, all_fields>(kernel, particles, grid, volume_stress, gravity);
-  reference_p2g(kernel, particles, Apic, volume_stress, gravity, reference);
+  scatter<Apic, all_fields, Force>(kernel, particles, grid, volume_stress, gravity);
+  reference_p2g(kernel, particles, Apic, Force == ks::ForceKind::mls, volume_stress, gravity, reference);
 
   const double mass_scale = total(particles.mass), momentum = momentum_scale(particles);
   for_each_grid_node(grid, [&](int i, const ks::IVec<Dim>& node) {
@@ -353,7 +358,7 @@ struct GatherSums {
 
 template <int Dim, class Kernel>
 GatherSums<Dim> reference_gather(const ks::Stencil<Dim, Kernel>& stencil, const ks::Grid<Dim>& grid,
-                                 const ks::G2PFields<Dim>& fields) {
+                                 const ks::G2PFields<Dim>& fields, bool mls) {
   GatherSums<Dim> sums;
   const int base = grid.index(stencil.base);
   stencil.for_each_node(grid.stride,
@@ -364,7 +369,10 @@ GatherSums<Dim> reference_gather(const ks::Stencil<Dim, Kernel>& stencil, const 
                           sums.v_flip += w * (v - (*fields.subtract)[i]);
                           sums.B += Kernel::affine_from_gradient ? ks::Mat<Dim>(v * grad_w.transpose())
                                                                  : ks::Mat<Dim>(w * v * dx.transpose());
-                          sums.L += (*fields.deformation)[i] * grad_w.transpose();
+                          // MLS-MPM: L = sum_i w_i v_i dx_i^T D^-1, D = inertia_in_cells h^2 I.
+                          sums.L += mls ? ks::Mat<Dim>(w * (*fields.deformation)[i] * dx.transpose() /
+                                                       (Kernel::inertia_in_cells * grid.h * grid.h))
+                                        : ks::Mat<Dim>((*fields.deformation)[i] * grad_w.transpose());
                         });
   return sums;
 }
@@ -372,10 +380,10 @@ GatherSums<Dim> reference_gather(const ks::Stencil<Dim, Kernel>& stencil, const 
 // The particles after a G2P, by the formulas of g2p.h's header.
 template <ks::VelocityRule Rule, ks::DeformationKind Kind, ks::G2PParts Parts, int Dim, class Kernel>
 ks::Particles<Dim> reference_g2p(const Kernel& kernel, const ks::G2PFields<Dim>& fields, double dt,
-                                 const ks::Grid<Dim>& grid, ks::Particles<Dim> particles) {
+                                 const ks::Grid<Dim>& grid, ks::Particles<Dim> particles, bool mls) {
   for (std::size_t p = 0; p < particles.size(); ++p) {
     const ks::Stencil<Dim, Kernel> stencil(kernel, particles.position[p], grid.h, grid.cells);
-    const GatherSums<Dim> sums = reference_gather(stencil, grid, fields);
+    const GatherSums<Dim> sums = reference_gather(stencil, grid, fields, mls);
     if (Parts.velocity) {
       if (Rule == ks::VelocityRule::flip_family)
         particles.velocity[p] = fields.flip_weight * particles.velocity[p] + sums.v_flip;
@@ -406,7 +414,8 @@ ks::Particles<Dim> reference_g2p(const Kernel& kernel, const ks::G2PFields<Dim>&
 
 // g2p with one velocity rule, deformation kind and set of parts against the reference, particle by particle;
 // the deformation from the motion field itself (USL, which g2p serves with one set of sums) or another one.
-template <int Dim, ks::VelocityRule Rule, ks::DeformationKind Kind, ks::G2PParts Parts, class Kernel>
+template <int Dim, ks::VelocityRule Rule, ks::DeformationKind Kind, ks::G2PParts Parts,
+          ks::ForceKind Force = ks::ForceKind::gradient, class Kernel>
 void check_g2p_matches_reference(const Kernel& kernel, bool deformation_from_motion) {
   INFO("deformation from the " << (deformation_from_motion ? "motion field" : "separate field"));
   ks::Particles<Dim> particles = particles_anywhere<Dim>(20);
@@ -427,8 +436,9 @@ void check_g2p_matches_reference(const Kernel& kernel, bool deformation_from_mot
   fields.observed_F = &particles.observed_deformation_gradient;
   constexpr double dt = 0.01;  // s: dt |L| ~ 0.1, so that the A^2 term of F_exp2 matters
 
-  const ks::Particles<Dim> expected = reference_g2p<Rule, Kind, Parts>(kernel, fields, dt, grid, particles);
-  ks::g2p<Dim, Kernel, Rule, Kind, Parts>(kernel, fields, dt, grid, particles);
+  constexpr bool mls = Force == ks::ForceKind::mls;
+  const ks::Particles<Dim> expected = reference_g2p<Rule, Kind, Parts>(kernel, fields, dt, grid, particles, mls);
+  ks::g2p<Dim, Kernel, Rule, Kind, Parts, Force>(kernel, fields, dt, grid, particles);
   // Sums of 4^Dim terms of nodal velocities <= 1 m/s (per cell for gradients): scales 1 m/s, box, 1/h.
   for (std::size_t p = 0; p < particles.size(); ++p) {
     INFO("particle at (" << expected.position[p].transpose() << ")");
@@ -439,6 +449,8 @@ void check_g2p_matches_reference(const Kernel& kernel, bool deformation_from_mot
     check_close(particles.deformation_gradient[p], expected.deformation_gradient[p], 1.0);
     check_close(particles.observed_deformation_gradient[p], expected.observed_deformation_gradient[p], 1.0);
     check_close(particles.velocity_gradient[p], expected.velocity_gradient[p], 1.0 / h);
+    // MLS-MPM's velocity gradient in the USL gather is APIC's C_p itself, to the bit.
+    if (mls && deformation_from_motion && Parts.velocity) CHECK(particles.velocity_gradient[p] == particles.affine[p]);
   }
 }
 
@@ -459,6 +471,161 @@ void check_g2p_variants_match_reference(const Kernel& kernel) {
   check_g2p_matches_reference<Dim, VelocityRule::pic, DeformationKind::J, deformation_only>(kernel, false);
   check_g2p_matches_reference<Dim, VelocityRule::flip_family, DeformationKind::J, velocity_only>(kernel,
                                                                                                  false);
+}
+
+// MLS-MPM's gathers (APIC, the B-splines): USL's (everything, one set of sums), MUSL's (position and
+// deformation from the remapped field), USF's (deformation only), for each deformation kind.
+template <int Dim, class Kernel>
+void check_mls_g2p_variants_match_reference(const Kernel& kernel) {
+  using ks::DeformationKind;
+  using ks::VelocityRule;
+  constexpr ks::ForceKind mls = ks::ForceKind::mls;
+  constexpr ks::G2PParts everything{true, true, true}, moving_and_deforming{false, true, true},
+      deformation_only{false, false, true};
+  for (const bool from_motion : {true, false}) {
+    check_g2p_matches_reference<Dim, VelocityRule::apic, DeformationKind::J, everything, mls>(kernel,
+                                                                                             from_motion);
+    check_g2p_matches_reference<Dim, VelocityRule::apic, DeformationKind::F, everything, mls>(kernel,
+                                                                                             from_motion);
+  }
+  check_g2p_matches_reference<Dim, VelocityRule::apic, DeformationKind::F_exp2, moving_and_deforming, mls>(
+      kernel, false);
+  check_g2p_matches_reference<Dim, VelocityRule::apic, DeformationKind::J, deformation_only, mls>(kernel,
+                                                                                                 false);
+}
+
+// Random symmetric Cauchy stresses of up to 1 kPa times the particles' reference volumes, and the sum of
+// the magnitudes of the forces they put on the nodes (sum_i |g_i| < 2 Dim / h for either form).
+template <int Dim>
+std::vector<ks::Mat<Dim>> random_volume_stress(const ks::Particles<Dim>& particles, std::uint64_t seed,
+                                               double& scale) {
+  std::mt19937_64 rng(seed);
+  std::vector<ks::Mat<Dim>> volume_stress;
+  for (std::size_t p = 0; p < particles.size(); ++p) {
+    ks::Mat<Dim> sigma;  // Pa
+    for (int d = 0; d < Dim; ++d) sigma.col(d) = random_vec<Dim>(rng, -1e3, 1e3);
+    volume_stress.push_back(particles.reference_volume[p] * 0.5 * (sigma + sigma.transpose()));
+    scale += volume_stress.back().norm() * 2 * Dim / h;
+  }
+  return volume_stress;
+}
+
+// One MLS-MPM step of the transfers alone: P2G of mass, momentum and the MLS force, v_i = (p_i + dt f_i) /
+// m_i, APIC's G2P. The mass is the particles', and the particles' linear and angular momentum (APIC's
+// affine part included) change by dt times the weight and its torque only: the stress's forces cancel
+// (sum_i w_i D^-1 dx_i = 0) and, the stress being symmetric, so do their torques.
+template <int Dim, class Kernel>
+void check_mls_step_conserves_momenta(const Kernel& kernel) {
+  ks::Particles<Dim> particles = interior_particles<Dim>(22);
+  ks::Vec<Dim> gravity = ks::Vec<Dim>::Zero();
+  gravity[Dim - 1] = -9.81;  // m/s^2
+  double stress_scale = 0.0;
+  const std::vector<ks::Mat<Dim>> volume_stress = random_volume_stress(particles, 23, stress_scale);
+  constexpr double dt = 1e-3;  // s: dt f / m ~ 0.1 m/s, a tenth of the velocities
+  ks::Vec<Dim> weight = ks::Vec<Dim>::Zero();
+  Eigen::Vector3d gravity_torque = Eigen::Vector3d::Zero();
+  for (std::size_t p = 0; p < particles.size(); ++p) {
+    weight += particles.mass[p] * gravity;
+    gravity_torque += cross<Dim>(particles.position[p], ks::Vec<Dim>(particles.mass[p] * gravity));
+  }
+  const double momentum_bound = momentum_scale(particles) + dt * (stress_scale + weight.norm());
+  const ks::Vec<Dim> momentum_before = particle_momentum(particles);
+  ks::Grid<Dim> grid = cubic_grid<Dim>(cells);
+  const Eigen::Vector3d spin_before = particle_angular_momentum(kernel, particles, grid);
+
+  constexpr ks::P2GFields all_fields{true, true, true};
+  scatter<true, all_fields, ks::ForceKind::mls>(kernel, particles, grid, volume_stress, gravity);
+  CHECK(total(grid.mass) == Approx(total(particles.mass)).margin(relative_round_off * total(particles.mass)));
+  for (std::size_t i = 0; i < grid.node_count(); ++i)
+    grid.velocity[i] = grid.mass[i] > 0.0 ? ks::Vec<Dim>((grid.momentum[i] + dt * grid.force[i]) / grid.mass[i])
+                                          : ks::Vec<Dim>::Zero();
+  gather_velocity<ks::VelocityRule::apic>(kernel, grid, particles);
+
+  check_close(particle_momentum(particles), ks::Vec<Dim>(momentum_before + dt * weight), momentum_bound);
+  check_close(particle_angular_momentum(kernel, particles, grid),
+              Eigen::Vector3d(spin_before + dt * gravity_torque), 2 * box * momentum_bound);
+}
+
+// MLS's g_i = w_i D^-1 dx_i and the gradient grad w_i both differentiate affine fields exactly: for any
+// particles, stresses and affine velocity u(x) = u0 + A x, the power of the nodal forces sum_i u(x_i) . f_i
+// is -sum_p V_p sigma_p : A with either form (the weak form of div sigma, exact on affine test fields).
+template <int Dim, class Kernel>
+void check_mls_force_power_on_affine_velocity(const Kernel& kernel) {
+  const ks::Particles<Dim> particles = interior_particles<Dim>(24);
+  std::mt19937_64 rng(25);
+  std::vector<ks::Mat<Dim>> volume_stress;
+  double scale = 0.0;
+  for (std::size_t p = 0; p < particles.size(); ++p) {
+    ks::Mat<Dim> Vsigma;  // not symmetric: the identity does not need it
+    for (int d = 0; d < Dim; ++d) Vsigma.col(d) = random_vec<Dim>(rng, -10.0, 10.0);
+    volume_stress.push_back(Vsigma);
+    scale += Vsigma.norm() * 2 * Dim / h;
+  }
+  const ks::Vec<Dim> u0 = random_vec<Dim>(rng, -1.0, 1.0);
+  ks::Mat<Dim> A;  // 1/s
+  for (int d = 0; d < Dim; ++d) A.col(d) = random_vec<Dim>(rng, -1.0, 1.0);
+  double expected = 0.0;
+  for (const ks::Mat<Dim>& Vsigma : volume_stress) expected -= (Vsigma.array() * A.array()).sum();
+
+  ks::Grid<Dim> gradient_form = cubic_grid<Dim>(cells), mls_form = cubic_grid<Dim>(cells);
+  scatter<false, force_only>(kernel, particles, gradient_form, volume_stress);
+  scatter<false, force_only, ks::ForceKind::mls>(kernel, particles, mls_form, volume_stress);
+  const auto power = [&](const ks::Grid<Dim>& grid) {
+    double sum = 0.0;
+    for_each_grid_node(grid, [&](int i, const ks::IVec<Dim>& node) {
+      sum += (u0 + A * grid.node_position(node)).dot(grid.force[i]);
+    });
+    return sum;
+  };
+  const double bound = relative_round_off * scale * (u0.norm() + A.norm() * 2 * box);
+  CHECK(power(gradient_form) == Approx(expected).margin(bound));
+  CHECK(power(mls_form) == Approx(expected).margin(bound));
+}
+
+// An affine stress field sigma(x) = sigma0 + sum_d x_d S_d (S_d = slope[d]) sampled by particles on the
+// cases' lattice (2 per cell and axis, each V = (h/2)^d) filling the box: at every node whose stencil's
+// reach holds only full cells the MLS force equals the gradient form's, and both equal the continuum's integral of
+// div(sigma) w_i, div(sigma) h^d.
+template <int Dim, class Kernel>
+void check_mls_force_on_affine_stress(const Kernel& kernel) {
+  std::mt19937_64 rng(26);
+  ks::Mat<Dim> sigma0, slope[Dim];  // Pa, Pa/m
+  for (int d = 0; d < Dim; ++d) sigma0.col(d) = random_vec<Dim>(rng, -1e3, 1e3);
+  for (ks::Mat<Dim>& S : slope)
+    for (int d = 0; d < Dim; ++d) S.col(d) = random_vec<Dim>(rng, -1e4, 1e4);
+  ks::Vec<Dim> divergence = ks::Vec<Dim>::Zero();  // (div sigma)_a = sum_b (S_b)_ab
+  for (int b = 0; b < Dim; ++b) divergence += slope[b].col(b);
+
+  ks::Particles<Dim> particles;
+  std::vector<ks::Mat<Dim>> volume_stress;
+  const int per_axis = 2 * cells;
+  const double spacing = h / 2, V = std::pow(spacing, Dim);
+  double scale = 0.0;
+  for (int n = 0; n < static_cast<int>(std::pow(per_axis, Dim)); ++n) {
+    ks::Vec<Dim> x;
+    for (int d = 0, rest = n; d < Dim; ++d, rest /= per_axis) x[d] = (rest % per_axis + 0.5) * spacing;
+    ks::Mat<Dim> sigma = sigma0;
+    for (int d = 0; d < Dim; ++d) sigma += x[d] * slope[d];
+    particles.position.push_back(x);
+    particles.velocity.push_back(ks::Vec<Dim>::Zero());
+    particles.mass.push_back(1.0);
+    volume_stress.push_back(V * sigma);
+    scale += V * sigma.norm() * 2 * Dim / h;
+  }
+  ks::Grid<Dim> gradient_form = cubic_grid<Dim>(cells), mls_form = cubic_grid<Dim>(cells);
+  scatter<false, force_only>(kernel, particles, gradient_form, volume_stress);
+  scatter<false, force_only, ks::ForceKind::mls>(kernel, particles, mls_form, volume_stress);
+  const ks::Vec<Dim> exact = divergence * std::pow(h, Dim);
+  const int reach = Kernel::support / 2 + 1;  // nodes this close to a wall see particles beyond it
+  int interior = 0;
+  for_each_grid_node(mls_form, [&](int i, const ks::IVec<Dim>& node) {
+    if ((node.array() < reach).any() || (node.array() > cells - reach).any()) return;
+    INFO("node (" << node.transpose() << ")");
+    check_close(mls_form.force[i], gradient_form.force[i], scale);
+    check_close(mls_form.force[i], exact, scale);
+    ++interior;
+  });
+  CHECK(interior > 0);
 }
 
 // The mirror twin of a node (itself for a physical node) and which axes the mirror flips.
@@ -662,4 +829,56 @@ TEST_CASE("mirror_into_ghosts zeroes wall-normal velocity and makes ghosts mirro
           "[transfers]") {
   check_mirror_into_ghosts<2>();
   check_mirror_into_ghosts<3>();
+}
+
+// MLS-MPM (Hu et al. 2018): the MLS force and velocity gradient, with APIC, for the B-splines.
+using BSplineKernels = std::tuple<ks::QuadraticBSplineKernel, ks::CubicBSplineKernel>;
+
+TEMPLATE_LIST_TEST_CASE("P2G with MLS-MPM's force matches its defining sums node by node", "[transfers][mls]",
+                        BSplineKernels) {
+  const TestType kernel{};
+  INFO(TestType::name);
+  check_p2g_matches_reference<2, true, ks::ForceKind::mls>(kernel);
+  check_p2g_matches_reference<3, true, ks::ForceKind::mls>(kernel);
+  check_p2g_matches_reference<2, false, ks::ForceKind::mls>(kernel);  // USF's force-only pass
+}
+
+TEMPLATE_LIST_TEST_CASE("G2P with MLS-MPM's velocity gradient matches its defining sums in every scheme's gather",
+                        "[transfers][mls]", BSplineKernels) {
+  const TestType kernel{};
+  INFO(TestType::name);
+  check_mls_g2p_variants_match_reference<2>(kernel);
+  check_mls_g2p_variants_match_reference<3>(kernel);
+}
+
+TEMPLATE_LIST_TEST_CASE("MLS-MPM's forces sum to the weight, with internal forces free of net force and torque",
+                        "[transfers][mls]", BSplineKernels) {
+  const TestType kernel{};
+  INFO(TestType::name);
+  for (const bool with_stress : {false, true}) {
+    INFO((with_stress ? "gravity and random symmetric stresses" : "gravity only"));
+    check_p2g_force<2, ks::ForceKind::mls>(kernel, with_stress);
+    check_p2g_force<3, ks::ForceKind::mls>(kernel, with_stress);
+  }
+}
+
+TEMPLATE_LIST_TEST_CASE(
+    "MLS-MPM's P2G, grid update and G2P conserve mass, and linear and angular momentum but for gravity's",
+    "[transfers][mls]", BSplineKernels) {
+  const TestType kernel{};
+  INFO(TestType::name);
+  check_mls_step_conserves_momenta<2>(kernel);
+  check_mls_step_conserves_momenta<3>(kernel);
+}
+
+TEMPLATE_LIST_TEST_CASE(
+    "MLS-MPM's force agrees with the gradient form on affine fields: the power on an affine velocity, the "
+    "nodal force of an affine stress",
+    "[transfers][mls]", BSplineKernels) {
+  const TestType kernel{};
+  INFO(TestType::name);
+  check_mls_force_power_on_affine_velocity<2>(kernel);
+  check_mls_force_power_on_affine_velocity<3>(kernel);
+  check_mls_force_on_affine_stress<2>(kernel);
+  check_mls_force_on_affine_stress<3>(kernel);
 }

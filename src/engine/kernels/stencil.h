@@ -27,6 +27,18 @@ inline int kernel_support(const AnyKernel& kernel) {
   return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::support; }, kernel);
 }
 
+// Whether a kernel's APIC inertia D_p = sum_i w_ip (x_i - x_p)(x_i - x_p)^T is the same for every particle,
+// inertia_in_cells h^2 I (the B-splines; Jiang et al. 2015): what MLS-MPM's force needs.
+template <class Kernel>
+constexpr bool constant_inertia = Kernel::inertia_in_cells > 0.0;
+
+// D_p^-1 of such a kernel, a scalar: 4 / h^2 for the quadratic B-spline, 3 / h^2 for the cubic.
+template <class Kernel>
+[[gnu::always_inline]] inline double constant_inverse_inertia(double inv_h) {
+  static_assert(constant_inertia<Kernel>);
+  return inv_h * inv_h / Kernel::inertia_in_cells;
+}
+
 template <int Dim, class Kernel>
 struct Stencil {
   static constexpr int N = Kernel::support;

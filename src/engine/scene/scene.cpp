@@ -28,6 +28,7 @@ using nlohmann::json;
 constexpr std::array kEosNames{"power", "tait"};
 constexpr std::array kKernelNames{"linear", "gimp", "bspline2", "bspline3"};
 constexpr std::array kTransferNames{"pic", "flip", "blend", "apic", "xpic"};
+constexpr std::array kForceNames{"gradient", "mls"};
 constexpr std::array kSchemeNames{"usf", "usl", "musl"};
 constexpr std::array kIntegratorNames{"explicit", "implicit_pressure"};
 constexpr std::array kDeformationNames{"F", "F_exp2", "J"};
@@ -46,6 +47,9 @@ Names names(KernelKind) {
 }
 Names names(TransferKind) {
   return kTransferNames;
+}
+Names names(ForceKind) {
+  return kForceNames;
 }
 Names names(SchemeKind) {
   return kSchemeNames;
@@ -392,6 +396,17 @@ SolverSpec read_solver(ObjectReader in) {
   in.optional("transfer", solver.transfer, OneOf<TransferKind>{});
   in.optional("flip_fraction", solver.flip_fraction, Number{.low = 0, .high = 1});
   in.optional("xpic_order", solver.xpic_order, Integer{1});
+  in.optional("force", solver.force, OneOf<ForceKind>{});
+  // MLS-MPM's stress enters through APIC's affine moment, with the inverse inertia D_p^-1 that the B-splines
+  // share by every particle (engine/transfers/p2g.h).
+  require(solver.force == ForceKind::gradient ||
+              (solver.transfer == TransferKind::apic &&
+               (solver.kernel == KernelKind::bspline2 || solver.kernel == KernelKind::bspline3)),
+          in.path_of("force"),
+          fmt::format("\"gradient\" with solver.transfer \"{}\" and solver.kernel \"{}\" (\"mls\", MLS-MPM, needs "
+                      "transfer \"apic\" and kernel \"bspline2\" or \"bspline3\")",
+                      to_string(solver.transfer), to_string(solver.kernel)),
+          json(to_string(solver.force)));
   in.optional("scheme", solver.scheme, OneOf<SchemeKind>{});
   in.optional("integrator", solver.integrator, OneOf<IntegratorKind>{});
   in.optional("pressure_tolerance", solver.pressure_tolerance, Number{.low = 0, .low_open = true, .high = 1, .high_open = true});
@@ -631,6 +646,9 @@ const char* to_string(KernelKind value) {
   return name_of(value);
 }
 const char* to_string(TransferKind value) {
+  return name_of(value);
+}
+const char* to_string(ForceKind value) {
   return name_of(value);
 }
 const char* to_string(SchemeKind value) {

@@ -13,6 +13,10 @@ namespace ks {
 enum class EosKind { power, tait };
 enum class KernelKind { linear, gimp, bspline2, bspline3 };
 enum class TransferKind { pic, flip, blend, apic, xpic };
+// How the stress becomes nodal force, and the velocity gradient that deforms the particles: with the kernel's
+// gradient, or with its moving-least-squares approximation w_ip D_p^-1 (x_i - x_p) of MLS-MPM (Hu et al.
+// 2018; APIC and the B-splines only), whose velocity gradient is APIC's C_p.
+enum class ForceKind { gradient, mls };
 enum class SchemeKind { usf, usl, musl };
 // How the step advances the pressure: explicitly from the EOS at the sound speed's time step, or by a
 // pressure solve at the flow's (engine/schemes/implicit_pressure.h).
@@ -52,6 +56,7 @@ struct SolverSpec {
   TransferKind transfer = TransferKind::apic;
   double flip_fraction = 0.95;  // blend only: v = a FLIP + (1 - a) PIC
   int xpic_order = 2;           // xpic only: m (m = 1 is PIC)
+  ForceKind force = ForceKind::gradient;
   SchemeKind scheme = SchemeKind::usl;
   IntegratorKind integrator = IntegratorKind::explicit_step;
   double pressure_tolerance = 1e-8;   // implicit: the pressure solve's relative residual |r| / |b|
@@ -162,6 +167,7 @@ Scene parse_scene(const nlohmann::json& document, const std::vector<std::string>
 const char* to_string(EosKind);
 const char* to_string(KernelKind);
 const char* to_string(TransferKind);
+const char* to_string(ForceKind);
 const char* to_string(SchemeKind);
 const char* to_string(IntegratorKind);
 const char* to_string(DeformationKind);

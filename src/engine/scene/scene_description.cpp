@@ -20,10 +20,12 @@ std::string describe_solver(const nlohmann::json& scene) {
       fmt::format("{} / {} / {} / deformation {} / stabilization {}", solver["kernel"].get<std::string>(),
                   solver["transfer"].get<std::string>(), solver["scheme"].get<std::string>(),
                   solver["deformation"].get<std::string>(), solver["stabilization"].get<std::string>());
+  const std::string force = solver.value("force", "gradient") == "mls" ? " / MLS-MPM force" : "";
   if (solver.value("integrator", "explicit") == "implicit_pressure")
-    return fmt::format("{} / implicit pressure (dt {}, flow CFL {}, dt_max {} s)", variant, solver["dt"].dump(),
+    return fmt::format("{}{} / implicit pressure (dt {}, flow CFL {}, dt_max {} s)", variant, force, solver["dt"].dump(),
                        solver["cfl"].get<double>(), solver["dt_max"].get<double>());
-  return fmt::format("{} / dt {} ({} wave speed)", variant, solver["dt"].dump(), solver["wave_speed"].get<std::string>());
+  return fmt::format("{}{} / dt {} ({} wave speed)", variant, force, solver["dt"].dump(),
+                     solver["wave_speed"].get<std::string>());
 }
 
 std::string describe_material(const nlohmann::json& scene) {

@@ -24,6 +24,7 @@ class ReferenceStepper {
       : scene_(scene), material_(scene.materials.at(0)), eos_(make_eos(material_)) {
     const SolverSpec& s = scene.solver;
     if (scene.dimension != 2 || s.kernel != KernelKind::bspline2 || s.transfer != TransferKind::apic ||
+        s.force != ForceKind::gradient ||
         s.scheme != SchemeKind::usl || s.deformation != DeformationKind::J ||
         s.stabilization != StabilizationKind::none || s.fixed_dt || s.wave_speed != WaveSpeedKind::tangent ||
         s.packing_correction > 0 || s.bulk_viscosity > 0 || s.small_mass_fraction > 0 ||

@@ -2,7 +2,8 @@
 // G2P: the particles take their update from the grid (engine/transfers/g2p.h): the velocity by the
 // solver's transfer (PIC, the FLIP family with the grid field it subtracts, APIC with its affine matrix),
 // the position x_p += dt sum_i w_ip v_i^{n+1}, and, when the scheme deforms the particles in the same
-// gather, the deformation update (engine/transfers/deformation_update.h) from the grid velocity it names.
+// gather, the deformation update (engine/transfers/deformation_update.h) from the grid velocity it names,
+// with MLS-MPM's velocity gradient when solver.force is mls.
 // The transfer and deformation rules are chosen once per stage (compile-time instantiations).
 #include <string>
 #include <type_traits>
@@ -132,6 +133,16 @@ void g2p(Model<Dim>& model, GridVelocity deforming) {
   std::visit(
       [&](const auto& kernel) {
         using Kernel = std::decay_t<decltype(kernel)>;
+        // MLS-MPM's velocity gradient (only with APIC and the B-splines: the scene is refused otherwise).
+        if constexpr (Parts.deformation && constant_inertia<Kernel>) {
+          if (model.solver.force == ForceKind::mls) {
+            detail::with_g2p_rules<false, true>(rule, model.solver.deformation, [&](auto, auto d) {
+              g2p<Dim, Kernel, VelocityRule::apic, decltype(d)::value, Parts, ForceKind::mls>(
+                  kernel, fields, model.dt, model.grid, model.particles);
+            });
+            return;
+          }
+        }
         detail::with_g2p_rules<Parts.velocity, Parts.deformation>(
             rule, model.solver.deformation, [&](auto r, auto d) {
               g2p<Dim, Kernel, decltype(r)::value, decltype(d)::value, Parts>(kernel, fields, model.dt,

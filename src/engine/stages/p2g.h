@@ -1,8 +1,8 @@
 #pragma once
 // P2G: mass, momentum and force scattered from the particles to the nodes (engine/transfers/p2g.h; APIC's
-// affine momentum m_p C_p (x_i - x_p) when solver.transfer is apic), then the walls' mirror images'
-// share folded onto the domain (engine/boundary/symmetry_planes.h), so that every node holds all its
-// contributions. A team stage: the coloured scatter, a barrier, the fold.
+// affine momentum m_p C_p (x_i - x_p) when solver.transfer is apic; MLS-MPM's force when solver.force is
+// mls), then the walls' mirror images' share folded onto the domain (engine/boundary/symmetry_planes.h), so
+// that every node holds all its contributions. A team stage: the coloured scatter, a barrier, the fold.
 #include <string>
 #include <tuple>
 
@@ -23,6 +23,14 @@ class P2G final : public TeamStage<Dim> {
     std::visit(
         [&](const auto& kernel) {
           using Kernel = std::decay_t<decltype(kernel)>;
+          // MLS-MPM (only with APIC and the B-splines: the scene is refused otherwise).
+          if constexpr (Fields.force && constant_inertia<Kernel>) {
+            if (model.solver.force == ForceKind::mls) {
+              p2g_by_team<Dim, Kernel, Fields.momentum, Fields, ForceKind::mls>(
+                  kernel, model.particles, model.volume_stress, model.gravity, model.bins, model.grid, pass_);
+              return;
+            }
+          }
           if (Fields.momentum && model.solver.transfer == TransferKind::apic)
             p2g_by_team<Dim, Kernel, Fields.momentum, Fields>(kernel, model.particles, model.volume_stress,
                                                               model.gravity, model.bins, model.grid, pass_);

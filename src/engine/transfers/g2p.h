@@ -7,8 +7,10 @@
 //                  (Hammerquist & Nairn 2017: v_p = S (v* + dt a), so XPIC(1), v* = v^n, is PIC)
 //                APIC v_p = sum_i w_ip v_i, C_p = B_p D_p^-1, B_p = sum_i w_ip v_i (x_i - x_p)^T
 //   position     x_p += dt sum_i w_ip v_i
-//   deformation  L_p = sum_i v_i (grad w_ip)^T from a velocity field the scheme names, then the
-//                deformation update of engine/transfers/deformation_update.h (J, F or F_exp2)
+//   deformation  L_p = sum_i v_i (grad w_ip)^T from a velocity field the scheme names, or under MLS-MPM
+//                (Hu et al. 2018) L_p = sum_i w_ip v_i (x_i - x_p)^T D_p^-1, APIC's C_p of that field (the
+//                moving-least-squares gradient; B-splines only), then the deformation update of
+//                engine/transfers/deformation_update.h (J, F or F_exp2)
 #include <span>
 #include <vector>
 
@@ -50,7 +52,9 @@ struct G2PSums {
 
 // The 2D sums with the tensor product factored by axis: the inner loop over a row of nodes
 // accumulates 1D sums, combined with the row's weights once per row.
-template <class Kernel, VelocityRule Rule, G2PParts Parts, bool DeformationFromMotion>
+// With `Mls`, sums.L is the deformation field's sum_i w_ip v_i (x_i - x_p)^T, still to be multiplied by
+// D_p^-1; it is left out where that is APIC's B_p of the same sums (the USL gather), whose C_p is L_p.
+template <class Kernel, VelocityRule Rule, G2PParts Parts, bool DeformationFromMotion, bool Mls>
 [[gnu::always_inline]] inline void accumulate_2d(const Stencil<2, Kernel>& stencil, int base, int row_stride,
                                                  const G2PFields<2>& fields, G2PSums<2>& sums) {
   constexpr int N = Kernel::support;
@@ -60,7 +64,9 @@ template <class Kernel, VelocityRule Rule, G2PParts Parts, bool DeformationFromM
       Parts.velocity && Rule == VelocityRule::apic && !Kernel::affine_from_gradient;
   constexpr bool affine_from_gradient =
       Parts.velocity && Rule == VelocityRule::apic && Kernel::affine_from_gradient;
-  constexpr bool motion_gradient = affine_from_gradient || (Parts.deformation && DeformationFromMotion);
+  constexpr bool deformation_from_motion = Parts.deformation && DeformationFromMotion;
+  constexpr bool motion_gradient = affine_from_gradient || (deformation_from_motion && !Mls);
+  constexpr bool motion_moment = affine_from_weights || (deformation_from_motion && Mls);
   constexpr bool separate_deformation = Parts.deformation && !DeformationFromMotion;
   double w_dist_x[N];
   for (int a = 0; a < N; ++a) w_dist_x[a] = stencil.w[0][a] * stencil.dist[0][a];
@@ -75,16 +81,21 @@ template <class Kernel, VelocityRule Rule, G2PParts Parts, bool DeformationFromM
         const Vec<2>& v = (*fields.motion)[i];
         S += wa * v;
         if constexpr (motion_gradient) T += dwa * v;
-        if constexpr (affine_from_weights) U += w_dist_x[a] * v;
+        if constexpr (motion_moment) U += w_dist_x[a] * v;
       }
       if constexpr (flip) S_sub += wa * (*fields.subtract)[i];
       if constexpr (separate_deformation) {
         const Vec<2>& v = (*fields.deformation)[i];
         S_def += wa * v;
-        T_def += dwa * v;
+        if constexpr (Mls)
+          T_def += w_dist_x[a] * v;
+        else
+          T_def += dwa * v;
       }
     }
     const double wb = stencil.w[1][b], dwb = stencil.dw[1][b];
+    // The y factor of the deformation sums: dw_b for the gradient, w_b (y_i - y_p) for MLS's moment.
+    const double deformation_y = Mls ? wb * stencil.dist[1][b] : dwb;
     if constexpr (motion) sums.v_pic += wb * S;
     if constexpr (flip) sums.v_flip += wb * (S - S_sub);
     if constexpr (affine_from_weights) {
@@ -95,18 +106,19 @@ template <class Kernel, VelocityRule Rule, G2PParts Parts, bool DeformationFromM
       sums.B.col(0) += wb * T;
       sums.B.col(1) += dwb * S;
     }
-    if constexpr (Parts.deformation && DeformationFromMotion) {
-      sums.L.col(0) += wb * T;
-      sums.L.col(1) += dwb * S;
+    if constexpr (deformation_from_motion && !(Mls && affine_from_weights)) {
+      sums.L.col(0) += wb * (Mls ? U : T);
+      sums.L.col(1) += deformation_y * S;
     }
     if constexpr (separate_deformation) {
       sums.L.col(0) += wb * T_def;
-      sums.L.col(1) += dwb * S_def;
+      sums.L.col(1) += deformation_y * S_def;
     }
   }
 }
 
-template <int Dim, class Kernel, VelocityRule Rule, G2PParts Parts>
+// With `Mls`, sums.L is the deformation field's sum_i w_ip v_i (x_i - x_p)^T, still to be multiplied by D_p^-1.
+template <int Dim, class Kernel, VelocityRule Rule, G2PParts Parts, bool Mls>
 [[gnu::always_inline]] inline void accumulate_generic(const Stencil<Dim, Kernel>& stencil, int base,
                                                       const IVec<Dim>& stride, const G2PFields<Dim>& fields,
                                                       G2PSums<Dim>& sums) {
@@ -124,12 +136,17 @@ template <int Dim, class Kernel, VelocityRule Rule, G2PParts Parts>
           sums.B += (w * v) * dx.transpose();
       }
     }
-    if constexpr (Parts.deformation) sums.L += (*fields.deformation)[i] * grad_w.transpose();
+    if constexpr (Parts.deformation) {
+      if constexpr (Mls)
+        sums.L += (w * (*fields.deformation)[i]) * dx.transpose();
+      else
+        sums.L += (*fields.deformation)[i] * grad_w.transpose();
+    }
   });
 }
 
 template <int Dim, class Kernel, VelocityRule Rule, DeformationKind Deformation, G2PParts Parts,
-          bool DeformationFromMotion>
+          bool DeformationFromMotion, bool Mls>
 void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt, const Grid<Dim>& grid,
                    Particles<Dim>& particles) {
   const double inv_h = 1.0 / grid.h;
@@ -139,10 +156,10 @@ void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt
         const int base = grid.index(stencil.base);
         G2PSums<Dim> sums;
         if constexpr (Dim == 2)
-          accumulate_2d<Kernel, Rule, Parts, DeformationFromMotion>(stencil, base, grid.stride[1], fields,
-                                                                    sums);
+          accumulate_2d<Kernel, Rule, Parts, DeformationFromMotion, Mls>(stencil, base, grid.stride[1], fields,
+                                                                         sums);
         else
-          accumulate_generic<Dim, Kernel, Rule, Parts>(stencil, base, grid.stride, fields, sums);
+          accumulate_generic<Dim, Kernel, Rule, Parts, Mls>(stencil, base, grid.stride, fields, sums);
         if constexpr (Parts.velocity) {
           if constexpr (Rule == VelocityRule::pic) particles.velocity[p] = sums.v_pic;
           if constexpr (Rule == VelocityRule::flip_family)
@@ -151,8 +168,8 @@ void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt
             particles.velocity[p] = sums.v_pic;
             if constexpr (Kernel::affine_from_gradient) {
               particles.affine[p] = sums.B;
-            } else if constexpr (Kernel::inertia_in_cells > 0.0) {
-              particles.affine[p] = (inv_h * inv_h / Kernel::inertia_in_cells) * sums.B;
+            } else if constexpr (constant_inertia<Kernel>) {
+              particles.affine[p] = constant_inverse_inertia<Kernel>(inv_h) * sums.B;
             } else {
               const Vec<Dim> D = stencil.inertia();
               for (int d = 0; d < Dim; ++d) particles.affine[p].col(d) = sums.B.col(d) / D[d];
@@ -161,6 +178,12 @@ void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt
         }
         if constexpr (Parts.position) particles.position[p] += dt * sums.v_pic;
         if constexpr (Parts.deformation) {
+          if constexpr (Mls) {
+            if constexpr (DeformationFromMotion && Parts.velocity && Rule == VelocityRule::apic)
+              sums.L = particles.affine[p];
+            else
+              sums.L *= constant_inverse_inertia<Kernel>(inv_h);
+          }
           const Mat<Dim>& L = sums.L;
           if constexpr (Deformation == DeformationKind::J) {
             update_deformation<Dim, Deformation>(L, dt, particles.J[p], nullptr);
@@ -175,17 +198,21 @@ void g2p_particles(const Kernel& kernel, const G2PFields<Dim>& fields, double dt
 
 }  // namespace detail
 
-template <int Dim, class Kernel, VelocityRule Rule, DeformationKind Deformation, G2PParts Parts>
+// With `Force` mls, the deformation takes MLS-MPM's velocity gradient (B-splines only).
+template <int Dim, class Kernel, VelocityRule Rule, DeformationKind Deformation, G2PParts Parts,
+          ForceKind Force = ForceKind::gradient>
 void g2p(const Kernel& kernel, const G2PFields<Dim>& fields, double dt, const Grid<Dim>& grid,
          Particles<Dim>& particles) {
+  constexpr bool mls = Force == ForceKind::mls;
   // When the deformation comes from the motion field (USL), one set of sums serves both.
   if constexpr (Parts.deformation && (Parts.velocity || Parts.position)) {
     if (fields.deformation == fields.motion) {
-      detail::g2p_particles<Dim, Kernel, Rule, Deformation, Parts, true>(kernel, fields, dt, grid, particles);
+      detail::g2p_particles<Dim, Kernel, Rule, Deformation, Parts, true, mls>(kernel, fields, dt, grid,
+                                                                              particles);
       return;
     }
   }
-  detail::g2p_particles<Dim, Kernel, Rule, Deformation, Parts, false>(kernel, fields, dt, grid, particles);
+  detail::g2p_particles<Dim, Kernel, Rule, Deformation, Parts, false, mls>(kernel, fields, dt, grid, particles);
 }
 
 // Interpolates a nodal field (scalars or vectors) to the particles: q_p = sum_i w_ip s_i.
