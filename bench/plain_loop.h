@@ -1,9 +1,12 @@
 #pragma once
-// The yardstick the speed targets are stated against: a plain scalar loop of bspline2 + APIC + J
-// on the reference case's column, written the straightforward way (one array per component, the whole
-// grid cleared and updated every step, fixed dt, walls as zero normal velocity). It shares no code with
-// the engine on purpose: run beside the engine on the same machine at the same moment, it turns a noisy
-// machine's absolute figures into a ratio that can be compared with the targets' quiet-machine figures.
+// The yardsticks the speed targets are stated against: plain scalar loops of bspline2 + APIC + J on the
+// reference case's column, written the straightforward way (one array per component, the whole grid
+// cleared and updated every step, fixed dt, walls as zero normal velocity), in the two forms of the
+// stress's force: the gradient form of the engine's default, and MLS-MPM's (Hu et al. 2018, in the form of
+// taichi's mpm88: the stress folded into the affine moment, no kernel gradients, C_p as the velocity
+// gradient). They share no code with the engine on purpose: run beside the engine on the same machine at the
+// same moment, they turn a noisy machine's absolute figures into ratios that can be compared with the
+// targets' quiet-machine figures.
 #include <omp.h>
 
 #include <algorithm>
@@ -15,10 +18,13 @@
 
 namespace ks_bench {
 
+enum class PlainForm { gradient, mls };
+
 class PlainLoop {
  public:
-  explicit PlainLoop(const ks::Scene& scene)
-      : h_(scene.cell_size),
+  explicit PlainLoop(const ks::Scene& scene, PlainForm form = PlainForm::gradient)
+      : form_(form),
+        h_(scene.cell_size),
         nx_(static_cast<int>(std::lround(scene.domain_size[0] / h_))),
         ny_(static_cast<int>(std::lround(scene.domain_size[1] / h_))),
         sx_(nx_ + 1 + 2 * ghosts) {
@@ -56,6 +62,14 @@ class PlainLoop {
 
   void step() {
     if (++steps_since_restart_ > steps_between_restarts) restart();
+    if (form_ == PlainForm::mls)
+      step_mls();
+    else
+      step_gradient();
+  }
+
+ private:
+  void step_gradient() {
     for (auto* a : {&gm_, &gpx_, &gpy_, &gfx_, &gfy_}) std::fill(a->begin(), a->end(), 0.0);
     const std::size_t n = size();
     for (std::size_t p = 0; p < n; ++p) {
@@ -114,7 +128,65 @@ class PlainLoop {
     }
   }
 
- private:
+  // MLS-MPM: the stress's impulse -dt V sigma D^-1 (x_i - x_p) joins the affine momentum (D^-1 = 4 / h^2),
+  // gravity is added on the grid, and C is the velocity gradient of the stress and of J.
+  void step_mls() {
+    for (auto* a : {&gm_, &gpx_, &gpy_}) std::fill(a->begin(), a->end(), 0.0);
+    const std::size_t n = size();
+    const double inv_D = 4.0 / (h_ * h_);
+    for (std::size_t p = 0; p < n; ++p) {
+      const double J = J_[p], J2 = J * J, J4 = J2 * J2;
+      const double P = K_ * ((gamma_ == 7.0 ? 1.0 / (J4 * J2 * J) : std::pow(J, -gamma_)) - 1.0);
+      const double V = J * V0_[p], tr = (c00_[p] + c11_[p]) / 3.0;
+      const double s00 = V * (-P + 2.0 * mu_ * (c00_[p] - tr)), s11 = V * (-P + 2.0 * mu_ * (c11_[p] - tr));
+      const double s01 = V * mu_ * (c01_[p] + c10_[p]);
+      const double k = -dt_ * inv_D, m = m_[p];
+      const double a00 = k * s00 + m * c00_[p], a01 = k * s01 + m * c01_[p];
+      const double a10 = k * s01 + m * c10_[p], a11 = k * s11 + m * c11_[p];
+      int bx, by;
+      double wx[3], wy[3], dwx[3], dwy[3];
+      weights(x_[p] / h_, bx, wx, dwx);
+      weights(y_[p] / h_, by, wy, dwy);
+      for (int b = 0; b < 3; ++b)
+        for (int a = 0; a < 3; ++a) {
+          const int i = node(bx + a, by + b);
+          const double w = wx[a] * wy[b];
+          const double dx = (bx + a) * h_ - x_[p], dy = (by + b) * h_ - y_[p];
+          gm_[i] += w * m;
+          gpx_[i] += w * (m * vx_[p] + a00 * dx + a01 * dy);
+          gpy_[i] += w * (m * vy_[p] + a10 * dx + a11 * dy);
+        }
+    }
+    for (std::size_t i = 0; i < gm_.size(); ++i) {
+      const double m = gm_[i];
+      gvx_[i] = m > 0.0 ? gpx_[i] / m : 0.0;
+      gvy_[i] = m > 0.0 ? gpy_[i] / m + dt_ * g_ : 0.0;
+    }
+    for (int i = 0; i < sx_; ++i) gvy_[node(i - ghosts, 0)] = gvy_[node(i - ghosts, ny_)] = 0.0;
+    for (int j = -ghosts; j <= ny_ + ghosts; ++j) gvx_[node(0, j)] = gvx_[node(nx_, j)] = 0.0;
+    for (std::size_t p = 0; p < n; ++p) {
+      int bx, by;
+      double wx[3], wy[3], dwx[3], dwy[3];
+      weights(x_[p] / h_, bx, wx, dwx);
+      weights(y_[p] / h_, by, wy, dwy);
+      double vx = 0, vy = 0, b00 = 0, b01 = 0, b10 = 0, b11 = 0;
+      for (int b = 0; b < 3; ++b)
+        for (int a = 0; a < 3; ++a) {
+          const int i = node(bx + a, by + b);
+          const double w = wx[a] * wy[b];
+          const double dx = (bx + a) * h_ - x_[p], dy = (by + b) * h_ - y_[p];
+          const double ux = gvx_[i], uy = gvy_[i];
+          vx += w * ux, vy += w * uy;
+          b00 += w * ux * dx, b01 += w * ux * dy, b10 += w * uy * dx, b11 += w * uy * dy;
+        }
+      vx_[p] = vx, vy_[p] = vy;
+      c00_[p] = inv_D * b00, c01_[p] = inv_D * b01, c10_[p] = inv_D * b10, c11_[p] = inv_D * b11;
+      x_[p] = std::clamp(x_[p] + dt_ * vx, 1e-6, nx_ * h_ - 1e-6);
+      y_[p] = std::clamp(y_[p] + dt_ * vy, 1e-6, ny_ * h_ - 1e-6);
+      J_[p] *= 1.0 + dt_ * (c00_[p] + c11_[p]);
+    }
+  }
+
   static constexpr int ghosts = 2;
   static constexpr int steps_between_restarts = 1000;
   int node(int i, int j) const { return (i + ghosts) + (j + ghosts) * sx_; }
@@ -125,6 +197,7 @@ class PlainLoop {
     dw[0] = -a / h_, dw[1] = -2.0 * b / h_, dw[2] = c / h_;
   }
 
+  PlainForm form_;
   double h_, K_, gamma_, mu_, g_, dt_;
   int nx_, ny_, sx_;
   int steps_since_restart_ = 0;

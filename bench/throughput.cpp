@@ -3,14 +3,15 @@
 // grid take. Each variant runs one simulation in windows of N steps that alternate between 1 and 2
 // threads, so both see the same moments of a noisy machine: the figures are medians over the windows, the
 // speedup the median of the windows' ratios. The default variant's windows alternate with those of the
-// yardstick (bench/plain_loop.h), one copy and two side by side, for ratios that carry over to a quiet
-// machine.
+// gradient-form yardstick (bench/plain_loop.h), the MLS-MPM variant's with those of the MLS yardstick, one
+// copy and two side by side, for ratios that carry over to a quiet machine.
 //   build/bin/kickscope_bench [--steps N] [--repeats R] [--set a.b=v ...] [--only TEXT] [--one-thread]
 #include <fmt/format.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -26,6 +27,12 @@ namespace {
 struct Variant {
   std::string name;
   std::vector<std::string> overrides;
+  std::optional<ks_bench::PlainForm> yardstick = {};  // the plain loop whose windows alternate with its own
+};
+
+// A yardstick's windows and the variant's ratios to them.
+struct YardstickFigures {
+  std::vector<double> one, two, to_one, to_two;
 };
 
 constexpr int warmup_steps = 100;
@@ -64,7 +71,8 @@ int main(int argc, char** argv) {
   const int steps = options.steps, repeats = options.repeats;
   const std::vector<std::string>& extra = options.overrides;
   const std::vector<Variant> variants = {
-      {"bspline2 apic usl J (default)", {}},
+      {"bspline2 apic usl J (default)", {}, ks_bench::PlainForm::gradient},
+      {"bspline2 apic usl J MLS-MPM", {"solver.force=mls"}, ks_bench::PlainForm::mls},
       {"bspline2 apic usl J inviscid", {"materials.water.viscosity=0"}},
       {"bspline2 flip usl J", {"solver.transfer=flip"}},
       {"bspline2 pic usl J", {"solver.transfer=pic"}},
@@ -85,17 +93,20 @@ int main(int argc, char** argv) {
              "B/particle");
   const ks::Scene reference =
       ks::load_scene(std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json", extra);
-  std::vector<ks_bench::PlainLoop> yardstick(2, ks_bench::PlainLoop(reference));
-  std::vector<double> yard_one, yard_two, to_yard_one, to_yard_two, round_trips;
+  std::map<ks_bench::PlainForm, YardstickFigures> figures;
+  std::vector<double> round_trips;
   for (const Variant& variant : variants) {
     if (variant.name.find(options.only) == std::string::npos) continue;
-    const bool is_default = &variant == &variants.front();
     std::vector<std::string> overrides = variant.overrides;
     overrides.insert(overrides.end(), extra.begin(), extra.end());
     const ks::Scene scene =
         ks::load_scene(std::string(KICKSCOPE_SOURCE_DIR) + "/cases/dam_break.json", overrides);
     Windows windows(scene);
-    if (is_default) ks_bench::plain_loop_window(yardstick, 2, warmup_steps);
+    std::vector<ks_bench::PlainLoop> yardstick;
+    if (variant.yardstick) {
+      yardstick.assign(2, ks_bench::PlainLoop(reference, *variant.yardstick));
+      ks_bench::plain_loop_window(yardstick, 2, warmup_steps);
+    }
     std::vector<double> one, two, speedup;
     for (int r = 0; r < repeats; ++r) {
       // Alternating which thread count goes first, so that neither always follows the other.
@@ -112,12 +123,13 @@ int main(int argc, char** argv) {
         two.push_back(second), speedup.push_back(second / first);
         round_trips.push_back(ks::team_round_trip_ns(20000, 1.0));
       }
-      if (!is_default) continue;
-      yard_one.push_back(ks_bench::plain_loop_window(yardstick, 1, steps));
-      to_yard_one.push_back(first / yard_one.back());
+      if (!variant.yardstick) continue;
+      YardstickFigures& yard = figures[*variant.yardstick];
+      yard.one.push_back(ks_bench::plain_loop_window(yardstick, 1, steps));
+      yard.to_one.push_back(first / yard.one.back());
       if (options.one_thread) continue;
-      yard_two.push_back(ks_bench::plain_loop_window(yardstick, 2, steps));
-      to_yard_two.push_back(second / yard_two.back());
+      yard.two.push_back(ks_bench::plain_loop_window(yardstick, 2, steps));
+      yard.to_two.push_back(second / yard.two.back());
     }
     const ks::Simulation<2> sim(scene);
     const double bytes_per_particle =
@@ -139,13 +151,15 @@ int main(int argc, char** argv) {
         "median {:.0f} ns ({:.0f}..{:.0f})\n",
         ks_bench::median(round_trips), *low, *high);
   }
-  if (yard_one.empty()) return 0;
-  fmt::print(
-      "yardstick (bench/plain_loop.h, a plain scalar loop of bspline2 apic J), in the default's windows: "
-      "{:.2f} M/s",
-      ks_bench::median(yard_one) / 1e6);
-  if (!yard_two.empty()) fmt::print(", two copies side by side {:.2f} M/s", ks_bench::median(yard_two) / 1e6);
-  fmt::print("\ndefault / yardstick, window by window: 1 thread {:.2f}", ks_bench::median(to_yard_one));
-  if (!to_yard_two.empty()) fmt::print(", 2 threads / two copies {:.2f}", ks_bench::median(to_yard_two));
-  fmt::print("\n");
+  for (const auto& [form, yard] : figures) {
+    const bool mls = form == ks_bench::PlainForm::mls;
+    fmt::print("{} (bench/plain_loop.h, a plain scalar loop of bspline2 apic J{}), in the {}'s windows: {:.2f} M/s",
+               mls ? "MLS yardstick" : "yardstick", mls ? " with MLS-MPM's force" : "",
+               mls ? "MLS-MPM variant" : "default", ks_bench::median(yard.one) / 1e6);
+    if (!yard.two.empty()) fmt::print(", two copies side by side {:.2f} M/s", ks_bench::median(yard.two) / 1e6);
+    fmt::print("\n{} / {}, window by window: 1 thread {:.2f}", mls ? "MLS-MPM variant" : "default",
+               mls ? "MLS yardstick" : "yardstick", ks_bench::median(yard.to_one));
+    if (!yard.to_two.empty()) fmt::print(", 2 threads / two copies {:.2f}", ks_bench::median(yard.to_two));
+    fmt::print("\n");
+  }
 }
