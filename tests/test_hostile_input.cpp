@@ -185,8 +185,13 @@ TEST_CASE("a CFL number above 1 is accepted with a warning", "[hostile][scene]")
   const ks::Scene scene = ks::parse_scene(dam_break(), {"solver.cfl=1.5"}, "test");
   CHECK(scene.solver.cfl == 1.5);
   REQUIRE(scene.warnings.size() == 1);
-  CHECK_THAT(scene.warnings.front(), Catch::Contains("solver.cfl 1.5 is above 1"));
+  CHECK_THAT(scene.warnings.front(), Catch::Contains("solver.cfl 1.5 is above 1, the explicit step's"));
   CHECK(ks::parse_scene(dam_break(), {}, "test").warnings.empty());
+  // Under the implicit integrator the number is on the flow speed, and the warning says so.
+  const ks::Scene implicit =
+      ks::parse_scene(dam_break(), {"solver.cfl=1.5", "solver.integrator=implicit_pressure"}, "test");
+  REQUIRE(implicit.warnings.size() == 1);
+  CHECK_THAT(implicit.warnings.front(), Catch::Contains("more than a cell in a step"));
   TemporaryFolder folder("kickscope-hostile-cfl");
   const Outcome outcome =
       kickscope(folder.path, "run " + shell_quoted(case_path("dam_break")) + " --out " +

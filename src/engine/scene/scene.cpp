@@ -373,11 +373,13 @@ void check_integrator(const Scene& scene, const std::string& solver_path) {
   const bool implicit = solver.integrator == IntegratorKind::implicit_pressure;
   for (const MaterialSpec& material : scene.materials)
     require(implicit || !material.incompressible(), child_path(child_path("materials", material.name), "K"),
-            "a number (an incompressible fluid needs solver.integrator \"implicit_pressure\")", "\"incompressible\"");
+            "a number (an incompressible fluid needs solver.integrator \"implicit_pressure\")",
+            "\"incompressible\"");
   if (!implicit) return;
-  require(solver.bulk_viscosity == 0.0, child_path(solver_path, "bulk_viscosity"),
-          "0 with solver.integrator \"implicit_pressure\" (it damps sound the implicit step does not resolve)",
-          solver.bulk_viscosity);
+  require(
+      solver.bulk_viscosity == 0.0, child_path(solver_path, "bulk_viscosity"),
+      "0 with solver.integrator \"implicit_pressure\" (it damps sound the implicit step does not resolve)",
+      solver.bulk_viscosity);
   require(solver.scheme == SchemeKind::usl, child_path(solver_path, "scheme"),
           "\"usl\" with solver.integrator \"implicit_pressure\"", json(to_string(solver.scheme)));
   require(solver.stabilization == StabilizationKind::none, child_path(solver_path, "stabilization"),
@@ -403,13 +405,15 @@ SolverSpec read_solver(ObjectReader in) {
               (solver.transfer == TransferKind::apic &&
                (solver.kernel == KernelKind::bspline2 || solver.kernel == KernelKind::bspline3)),
           in.path_of("force"),
-          fmt::format("\"gradient\" with solver.transfer \"{}\" and solver.kernel \"{}\" (\"mls\", MLS-MPM, needs "
-                      "transfer \"apic\" and kernel \"bspline2\" or \"bspline3\")",
-                      to_string(solver.transfer), to_string(solver.kernel)),
+          fmt::format(
+              "\"gradient\" with solver.transfer \"{}\" and solver.kernel \"{}\" (\"mls\", MLS-MPM, needs "
+              "transfer \"apic\" and kernel \"bspline2\" or \"bspline3\")",
+              to_string(solver.transfer), to_string(solver.kernel)),
           json(to_string(solver.force)));
   in.optional("scheme", solver.scheme, OneOf<SchemeKind>{});
   in.optional("integrator", solver.integrator, OneOf<IntegratorKind>{});
-  in.optional("pressure_tolerance", solver.pressure_tolerance, Number{.low = 0, .low_open = true, .high = 1, .high_open = true});
+  in.optional("pressure_tolerance", solver.pressure_tolerance,
+              Number{.low = 0, .low_open = true, .high = 1, .high_open = true});
   in.optional("pressure_max_iterations", solver.pressure_max_iterations, Integer{1});
   in.optional("dt_max", solver.dt_max, kPositive);
   in.optional("deformation", solver.deformation, OneOf<DeformationKind>{});
@@ -546,10 +550,13 @@ Scene read_scene(json& document, const std::string& default_name) {
   scene.probes = read_probes(in.section("probes", Presence::optional));
   in.refuse_unknown_keys();
   check_scene_limits(scene);
+  // The explicit step's CFL number is on the signal speed, the implicit integrator's on the flow speed.
   if (scene.solver.cfl > 1.0)
     scene.warnings.push_back(fmt::format(
-        "solver.cfl {:g} is above 1, the explicit step's stability limit: the run may go unstable",
-        scene.solver.cfl));
+        "solver.cfl {:g} is above 1, {}: the run may go unstable", scene.solver.cfl,
+        scene.solver.integrator == IntegratorKind::implicit_pressure
+            ? "so particles may cross more than a cell in a step (the implicit integrator's flow limit)"
+            : "the explicit step's stability limit"));
   return scene;
 }
 
