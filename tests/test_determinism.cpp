@@ -13,55 +13,15 @@
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
 #include "engine/state/state_hash.h"
+#include "simulation_support.h"
 #include "support.h"
 
 namespace {
 
 using ks_test::case_path;
-
-// Sets the OpenMP team size for its lifetime.
-class ThreadCount {
- public:
-  explicit ThreadCount(int threads)
-      : previous_threads_(omp_get_max_threads()), previous_dynamic_(omp_get_dynamic()) {
-    omp_set_dynamic(0);
-    omp_set_num_threads(threads);
-  }
-  ~ThreadCount() {
-    omp_set_num_threads(previous_threads_);
-    omp_set_dynamic(previous_dynamic_);
-  }
-  ThreadCount(const ThreadCount&) = delete;
-  ThreadCount& operator=(const ThreadCount&) = delete;
-
- private:
-  int previous_threads_, previous_dynamic_;
-};
-
-// The size of the team a parallel region really gets (OMP_THREAD_LIMIT may cap it): a "2-thread" run on
-// one thread would prove nothing.
-int granted_team_size() {
-  int size = 0;
-#pragma omp parallel
-  {
-#pragma omp single
-    size = omp_get_num_threads();
-  }
-  return size;
-}
-
-// The state hash of the initial state and after every step of the run to its end time (or its blow-up).
-std::vector<std::uint64_t> hash_trajectory(const ks::Scene& scene, int threads) {
-  ThreadCount team(threads);
-  REQUIRE(granted_team_size() == threads);
-  ks::Simulation<2> sim(scene);
-  std::vector<std::uint64_t> hashes{sim.state_hash()};
-  while (!sim.reached_end_time() && sim.measures().blow_up_reason.empty()) {
-    sim.step();
-    hashes.push_back(sim.state_hash());
-  }
-  return hashes;
-}
+using ks_test::granted_team_size;
+using ks_test::hash_trajectory;
+using ks_test::ThreadCount;
 
 // The first step at which two trajectories differ (a missing step counts as a difference); -1 if none.
 long first_difference(const std::vector<std::uint64_t>& a, const std::vector<std::uint64_t>& b) {
@@ -170,7 +130,8 @@ TEST_CASE("every solver variant is bit-identical at every step on 1 and 2 thread
       {"pressure_smoothing", {"solver.stabilization=pressure_smoothing"}},
       {"gimp", {"solver.kernel=gimp"}},
       {"MLS-MPM", {"solver.force=mls"}},
-      {"MLS-MPM with bspline3, musl and F", {"solver.force=mls", "solver.kernel=bspline3", "solver.scheme=musl", "solver.deformation=F"}},
+      {"MLS-MPM with bspline3, musl and F",
+       {"solver.force=mls", "solver.kernel=bspline3", "solver.scheme=musl", "solver.deformation=F"}},
       {"MLS-MPM with usf", {"solver.force=mls", "solver.scheme=usf"}},
   }));
   std::vector<std::string> overrides{"end_time=0.1", "output.frame_interval=0"};

@@ -15,36 +15,23 @@
 #include <vector>
 
 #include "engine/analysis/hydrostatic.h"
-#include "engine/core/errors.h"
 #include "engine/analysis/oscillation_period.h"
+#include "engine/core/errors.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
 #include "engine/stages/cell_fields.h"
 #include "engine/stages/pressure_solve.h"
+#include "simulation_support.h"
 #include "support.h"
 
 namespace {
 
 using ks_test::case_path;
+using ks_test::hash_trajectory;
 using ks_test::SingleThread;
+using ks_test::worst_pressure_mismatch;
 
 const std::string implicit = "solver.integrator=implicit_pressure";
-
-// The worst particle pressure error relative to its column weight (docs/physics.md), over the particles
-// deeper than two cells.
-template <int Dim>
-double worst_column_weight_error(const ks::Simulation<Dim>& sim, double surface_height) {
-  const ks::Scene& scene = sim.scene();
-  const double h = scene.cell_size;
-  const std::vector<double> weight = ks::column_weight_pressure(
-      sim.particles(), h, h / scene.bodies.front().particles_per_cell, std::abs(scene.gravity.back()));
-  const std::vector<double> pressure = sim.particle_pressures();
-  double worst = 0.0;
-  for (std::size_t p = 0; p < pressure.size(); ++p)
-    if (surface_height - sim.particles().position[p][Dim - 1] > 2.0 * h)
-      worst = std::max(worst, std::abs(pressure[p] - weight[p]) / weight[p]);
-  return worst;
-}
 
 template <int Dim>
 double run_and_track_speed(ks::Simulation<Dim>& sim) {
@@ -111,7 +98,8 @@ TEST_CASE("still water stays at rest on the column weight under the implicit int
   const ks::Scene scene = ks::load_scene(case_path("still_water"), {implicit, "materials.water.K=" + K});
   ks::Simulation<2> sim(scene);
   const double max_speed = run_and_track_speed(sim);
-  const double error = worst_column_weight_error(sim, scene.bodies.front().max.back());
+  const double error =
+      worst_pressure_mismatch(sim, scene.bodies.front().max.back(), 2.0 * scene.cell_size).relative_error;
   INFO("K = " << K << ": max speed " << max_speed << " m/s, worst column-weight error " << error);
   // The layer starts on the continuum's hydrostatic J, and the grid's discrete equilibrium differs from it
   // by up to a cell of head at the surface; releasing that mismatch moves the water at g h / c (the
@@ -126,7 +114,8 @@ TEST_CASE("still water stays at rest on the column weight under the implicit int
   CHECK(error <= (water_K < 1e5 ? 0.02 : 0.01));
 }
 
-TEST_CASE("still water in a small 3D box stays at rest under the implicit integrator", "[implicit][verification]") {
+TEST_CASE("still water in a small 3D box stays at rest under the implicit integrator",
+          "[implicit][verification]") {
   SingleThread one;
   const nlohmann::json document = nlohmann::json::parse(R"({
     "domain": {"size": [0.08, 0.08, 0.14], "cell_size": 0.02},
@@ -141,7 +130,7 @@ TEST_CASE("still water in a small 3D box stays at rest under the implicit integr
   const double max_speed = run_and_track_speed(sim);
   INFO("max speed " << max_speed << " m/s");
   CHECK(max_speed < 1e-6);  // as in 2D: Tait's g h / c is below it
-  CHECK(worst_column_weight_error(sim, 0.1) <= 0.01);
+  CHECK(worst_pressure_mismatch(sim, 0.1, 2.0 * sim.scene().cell_size).relative_error <= 0.01);
 }
 
 TEST_CASE("the corrected face velocities are divergence free to the solver's tolerance", "[implicit]") {
@@ -150,7 +139,8 @@ TEST_CASE("the corrected face velocities are divergence free to the solver's tol
   // only up to a constant) and the still-water layer under air.
   const std::vector<std::string> full_box = {implicit, "materials.water.K=\"incompressible\"",
                                              "bodies[0].max=[0.2, 0.2]", "domain.size=[0.2, 0.2]"};
-  for (const auto& overrides : {full_box, std::vector<std::string>{implicit, "materials.water.K=\"incompressible\""}}) {
+  for (const auto& overrides :
+       {full_box, std::vector<std::string>{implicit, "materials.water.K=\"incompressible\""}}) {
     const ks::Scene scene = ks::load_scene(case_path("still_water"), overrides);
     const ks::Model<2> model = projected_random_field(scene);
     const ks::PressureFields<2>& f = *model.pressure_fields;
@@ -206,7 +196,8 @@ TEST_CASE("a released column at a finite K rings with the quarter-wave period un
   SingleThread one;
   // 2e-4 s resolves the period 4 H / c = 0.030 s in some 150 steps; backward Euler damps each period by
   // about 12 %, so 0.15 s still holds five crossings.
-  const ks::Scene scene = ks::load_scene(case_path("column_oscillation"), {implicit, "solver.dt_max=2e-4", "end_time=0.15"});
+  const ks::Scene scene =
+      ks::load_scene(case_path("column_oscillation"), {implicit, "solver.dt_max=2e-4", "end_time=0.15"});
   ks::Simulation<2> sim(scene);
   ks::FloorPressure<2> floor(sim);
   while (!sim.reached_end_time()) {
@@ -221,30 +212,14 @@ TEST_CASE("a released column at a finite K rings with the quarter-wave period un
   CHECK(std::abs(*period / quarter_wave - 1.0) < 0.05);
 }
 
-namespace {
-
-std::vector<std::uint64_t> hashes(const ks::Scene& scene, int threads) {
-  const int previous = omp_get_max_threads();
-  omp_set_num_threads(threads);
-  ks::Simulation<2> sim(scene);
-  std::vector<std::uint64_t> trajectory{sim.state_hash()};
-  while (!sim.reached_end_time()) {
-    sim.step();
-    trajectory.push_back(sim.state_hash());
-  }
-  omp_set_num_threads(previous);
-  return trajectory;
-}
-
-}  // namespace
-
-TEST_CASE("the implicit integrator is bit-identical on 1 and 2 threads and after a restore", "[implicit][determinism]") {
+TEST_CASE("the implicit integrator is bit-identical on 1 and 2 threads and after a restore",
+          "[implicit][determinism]") {
   const ks::Scene scene =
       ks::load_scene(case_path("dam_break"), {implicit, "materials.water.eos=tait", "materials.water.K=2.2e9",
                                               "end_time=0.4", "output.frame_interval=0"});
-  const std::vector<std::uint64_t> one = hashes(scene, 1);
+  const std::vector<std::uint64_t> one = hash_trajectory(scene, 1);
   REQUIRE(one.size() > 300);
-  CHECK(one == hashes(scene, 2));
+  CHECK(one == hash_trajectory(scene, 2));
 
   SingleThread single;
   ks::Simulation<2> straight(scene);
@@ -284,12 +259,25 @@ TEST_CASE("the implicit integrator's fields are validated with their paths", "[i
 TEST_CASE("the implicit integrator's stage list reads as its algorithm", "[implicit][stages]") {
   const ks::Simulation<2> sim(ks::load_scene(case_path("dam_break"), {implicit}));
   CHECK(sim.stage_names() ==
-        std::vector<std::string>{"time_step", "bin_and_sort", "volume_stress", "p2g (mass, momentum, force)",
-                                 "[after_p2g]", "grid_update", "boundary_conditions", "cell_fields",
-                                 "pressure_solve", "pressure_correction", "boundary_conditions",
-                                 "[after_grid_update]", "particle_pressure",
+        std::vector<std::string>{"time_step",
+                                 "bin_and_sort",
+                                 "volume_stress",
+                                 "p2g (mass, momentum, force)",
+                                 "[after_p2g]",
+                                 "grid_update",
+                                 "boundary_conditions",
+                                 "cell_fields",
+                                 "pressure_solve",
+                                 "pressure_correction",
+                                 "boundary_conditions",
+                                 "[after_grid_update]",
+                                 "particle_pressure",
                                  "g2p (velocity, position) and deformation update with v^{n+1}",
-                                 "J_from_pressure", "[after_g2p]", "advance_clock", "clear_grid", "measures",
+                                 "J_from_pressure",
+                                 "[after_g2p]",
+                                 "advance_clock",
+                                 "clear_grid",
+                                 "measures",
                                  "[end_of_step]"});
 }
 
@@ -297,7 +285,8 @@ TEST_CASE("a state switches integrator both ways, its pressure taken from the EO
   SingleThread one;
   ks::Simulation<2> explicit_run(ks::load_scene(case_path("dam_break"), {"materials.water.K=1.5e6"}));
   while (explicit_run.clock().time < 0.05) explicit_run.step();
-  const ks::Scene implicit_scene = ks::load_scene(case_path("dam_break"), {implicit, "materials.water.K=1.5e6"});
+  const ks::Scene implicit_scene =
+      ks::load_scene(case_path("dam_break"), {implicit, "materials.water.K=1.5e6"});
   ks::Simulation<2> implicit_run(implicit_scene);
   ks::Particles<2> state = explicit_run.particles();
   CHECK_FALSE(implicit_run.misfit(state).empty());  // no pressure array yet
@@ -324,13 +313,13 @@ TEST_CASE("a state switches integrator both ways, its pressure taken from the EO
 
 TEST_CASE("the implicit integrator is bit-identical on 1 and 2 threads with every transfer and kernel",
           "[implicit][determinism]") {
-  const std::string variant =
-      GENERATE(as<std::string>{}, "solver.transfer=pic", "solver.transfer=flip", "solver.transfer=blend",
-               "solver.transfer=xpic", "solver.kernel=gimp", "solver.kernel=bspline3", "solver.deformation=F");
+  const std::string variant = GENERATE(as<std::string>{}, "solver.transfer=pic", "solver.transfer=flip",
+                                       "solver.transfer=blend", "solver.transfer=xpic", "solver.kernel=gimp",
+                                       "solver.kernel=bspline3", "solver.deformation=F");
   const ks::Scene scene =
       ks::load_scene(case_path("dam_break"), {implicit, variant, "end_time=0.1", "output.frame_interval=0"});
-  const std::vector<std::uint64_t> one = hashes(scene, 1);
+  const std::vector<std::uint64_t> one = hash_trajectory(scene, 1);
   INFO(variant << ": " << one.size() - 1 << " steps");
   REQUIRE(one.size() > 90);
-  CHECK(one == hashes(scene, 2));
+  CHECK(one == hash_trajectory(scene, 2));
 }

@@ -13,12 +13,16 @@
 #include "engine/analysis/hydrostatic.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
+#include "simulation_support.h"
 #include "support.h"
 
 namespace {
 
 using ks_test::case_path;
+using ks_test::column_weights;
+using ks_test::PressureMismatch;
 using ks_test::SingleThread;
+using ks_test::worst_pressure_mismatch;
 
 // The speed bound for fluid that should be at rest. The hydrostatic start takes J from the continuum
 // profile; the grid's discrete equilibrium differs from it by at most about one cell of head, rho0 g h, at
@@ -43,38 +47,6 @@ double run_to_end(ks::Simulation<Dim>& sim) {
     max_speed = std::max(max_speed, sim.measures().max_speed);
   }
   return max_speed;
-}
-
-// The worst particle pressure error relative to the local column weight, over the particles deeper than
-// `min_depth` below the free surface at `surface_height`.
-struct PressureMismatch {
-  double relative_error = 0.0;
-  double depth = 0.0, pressure = 0.0, column_weight = 0.0;  // of the worst particle: m, Pa, Pa
-};
-
-// Each particle's column-weight pressure P_hyd: columns a cell wide as docs/physics.md defines them;
-// particles of one layer count half of each other.
-template <int Dim>
-std::vector<double> column_weights(const ks::Simulation<Dim>& sim) {
-  const ks::Scene& scene = sim.scene();
-  const double layer = scene.cell_size / scene.bodies.front().particles_per_cell;
-  return ks::column_weight_pressure(sim.particles(), scene.cell_size, layer, std::abs(scene.gravity.back()));
-}
-
-template <int Dim>
-PressureMismatch worst_pressure_mismatch(const ks::Simulation<Dim>& sim, double surface_height,
-                                         double min_depth) {
-  const ks::Particles<Dim>& particles = sim.particles();
-  const std::vector<double> pressure = sim.particle_pressures();
-  const std::vector<double> column_weight = column_weights(sim);
-  PressureMismatch worst;
-  for (std::size_t p = 0; p < particles.size(); ++p) {
-    const double depth = surface_height - particles.position[p][Dim - 1];
-    if (depth <= min_depth) continue;
-    const double error = std::abs(pressure[p] - column_weight[p]) / column_weight[p];
-    if (error > worst.relative_error) worst = {error, depth, pressure[p], column_weight[p]};
-  }
-  return worst;
 }
 
 // The same over cell means (of the pressures and of the column weights of the particles in each cell):
