@@ -57,7 +57,10 @@ class ProbeSet final : public StageObserver<Dim> {
 
   // A probe of the caller's own (a program's outside kickscope), which it keeps alive for the run: it is
   // run after the scene's probes, and its columns, events and memory join theirs (its name must be new).
-  void attach(Probe<Dim>* probe) { probes_.push_back(probe); }
+  void attach(Probe<Dim>* probe) {
+    probes_.push_back(probe);
+    seconds_.push_back(0.0);
+  }
 
   // The fields the engine must compute for these probes.
   ObservedFields needs() const {
@@ -73,7 +76,6 @@ class ProbeSet final : public StageObserver<Dim> {
     return false;
   }
   void at_point(StepPoint stage, const Simulation<Dim>& sim) override {
-    seconds_.resize(probes_.size());
     if (stage == StepPoint::end_of_step) {
       const Stopwatch watch;
       scan_->update(sim);
@@ -97,8 +99,7 @@ class ProbeSet final : public StageObserver<Dim> {
   // probe by its name, the kick detector ("kick_detector").
   std::map<std::string, double> seconds_by_probe() const {
     std::map<std::string, double> seconds = {{"particle_scan", scan_seconds_}};
-    for (std::size_t k = 0; k < probes_.size(); ++k)
-      seconds[probes_[k]->name()] = k < seconds_.size() ? seconds_[k] : 0.0;
+    for (std::size_t k = 0; k < probes_.size(); ++k) seconds[probes_[k]->name()] = seconds_[k];
     if (detector_) seconds["kick_detector"] = detector_seconds_;
     return seconds;
   }
@@ -154,6 +155,7 @@ class ProbeSet final : public StageObserver<Dim> {
     P* raw = probe.get();
     owned_.push_back(std::move(probe));
     probes_.push_back(raw);
+    seconds_.push_back(0.0);
     return raw;
   }
 
@@ -164,7 +166,7 @@ class ProbeSet final : public StageObserver<Dim> {
   EnergyProbe<Dim>* energy_ = nullptr;
   EventLog log_;
   std::size_t step_first_event_ = 0;
-  std::vector<double> seconds_;  // probes_[k]'s
+  std::vector<double> seconds_;  // probes_[k]'s wall seconds
   double scan_seconds_ = 0.0, detector_seconds_ = 0.0;
 };
 

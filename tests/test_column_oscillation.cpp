@@ -94,13 +94,14 @@ PeriodMeasurement measure_period(const std::vector<std::string>& overrides) {
           continuum_period(column, scene.end_time)};
 }
 
-}  // namespace
-
-TEST_CASE("a released column rings with the quarter-wave period 4 H / c, converging as h halves",
-          "[verification]") {
+// The column under `overrides` at h = 1 cm and at 5 mm (still 2 particles per cell): the period within 3 %
+// of 4 H / c at both, and the error against the continuum falling as h halves.
+void check_period_converges(const std::vector<std::string>& overrides) {
   SingleThread single_thread;
-  const PeriodMeasurement coarse = measure_period({});                        // h = 1 cm
-  const PeriodMeasurement fine = measure_period({"domain.cell_size=0.005"});  // h = 5 mm, still 2 per cell
+  std::vector<std::string> fine_overrides = overrides;
+  fine_overrides.push_back("domain.cell_size=0.005");
+  const PeriodMeasurement coarse = measure_period(overrides);
+  const PeriodMeasurement fine = measure_period(fine_overrides);
   INFO("4 H / c = " << coarse.quarter_wave << " s, continuum 1D period " << coarse.continuum << " s");
   INFO("h = 1 cm:  T = " << coarse.period << " s, error vs 4 H / c " << coarse.error_vs_quarter_wave()
                          << ", vs continuum " << coarse.error_vs_continuum());
@@ -111,20 +112,18 @@ TEST_CASE("a released column rings with the quarter-wave period 4 H / c, converg
   CHECK(fine.error_vs_continuum() < coarse.error_vs_continuum());
 }
 
+}  // namespace
+
+TEST_CASE("a released column rings with the quarter-wave period 4 H / c, converging as h halves",
+          "[verification]") {
+  check_period_converges({});
+}
+
 // MLS-MPM's force and velocity gradient (Hu et al. 2018) ring with the same quarter-wave period.
-TEST_CASE("a released column rings with the quarter-wave period under MLS-MPM's force, converging as h halves",
-          "[verification][mls]") {
-  SingleThread single_thread;
-  const PeriodMeasurement coarse = measure_period({"solver.force=mls"});
-  const PeriodMeasurement fine = measure_period({"solver.force=mls", "domain.cell_size=0.005"});
-  INFO("4 H / c = " << coarse.quarter_wave << " s, continuum 1D period " << coarse.continuum << " s");
-  INFO("h = 1 cm:  T = " << coarse.period << " s, error vs 4 H / c " << coarse.error_vs_quarter_wave()
-                         << ", vs continuum " << coarse.error_vs_continuum());
-  INFO("h = 5 mm:  T = " << fine.period << " s, error vs 4 H / c " << fine.error_vs_quarter_wave()
-                         << ", vs continuum " << fine.error_vs_continuum());
-  CHECK(coarse.error_vs_quarter_wave() < 0.03);
-  CHECK(fine.error_vs_quarter_wave() < 0.03);
-  CHECK(fine.error_vs_continuum() < coarse.error_vs_continuum());
+TEST_CASE(
+    "a released column rings with the quarter-wave period under MLS-MPM's force, converging as h halves",
+    "[verification][mls]") {
+  check_period_converges({"solver.force=mls"});
 }
 
 namespace {
