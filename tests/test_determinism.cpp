@@ -2,6 +2,7 @@
 // step, whatever the OpenMP thread count and from one run to the next. Compared step by step through the
 // state hash, so that a difference is caught where it starts, not only if it survives to the end.
 #include <omp.h>
+#include <xxhash.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -94,6 +95,25 @@ TEST_CASE("the state hash sees every byte of every array and the clock, whatever
   CHECK(changed([](P, C c) { c.last_dt *= 2.0; }));
   // An array the scene did not need is not there; once allocated, it counts.
   CHECK(changed([](P p, C) { p.affine.assign(p.size(), ks::Mat<2>::Zero()); }));
+}
+
+TEST_CASE("hash_bytes is the library's xxHash3 on every length and alignment, whichever loop the CPU takes",
+          "[determinism]") {
+  // The state hash's blocks go through an AVX2 loop where the CPU has one (state/xxh3_avx2.cpp); the
+  // recorded hashes are the library's. Lengths across xxHash3's short, medium and long paths and its
+  // stripe and block boundaries (64 and 1024 bytes), starts off every alignment.
+  std::vector<unsigned char> bytes(20000);
+  std::uint64_t state = 0x9e3779b97f4a7c15ull;
+  for (unsigned char& b : bytes) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    b = static_cast<unsigned char>(state >> 56);
+  }
+  std::size_t mismatches = 0;
+  for (std::size_t offset = 0; offset < 8; ++offset)
+    for (std::size_t length = 0; length + offset <= bytes.size(); length += (length < 2100 ? 1 : 997))
+      if (ks::hash_bytes(bytes.data() + offset, length) != XXH3_64bits(bytes.data() + offset, length))
+        ++mismatches;
+  CHECK(mismatches == 0);
 }
 
 TEST_CASE("the dam break is bit-identical at every step on 1 and 2 threads, and from run to run",
