@@ -22,8 +22,9 @@ inline AnyEos make_eos(const MaterialSpec& spec) {
 
 // V_p sigma_p = J V0 (-P I + 2 mu dev(sym L) + mu_b tr(L) I): the pressure, the Newtonian viscous stress
 // and the artificial bulk viscosity (materials/bulk_viscosity.h); a zero mu or mu_b leaves its term out.
+// Inlined into the per-particle passes.
 template <int Dim>
-Mat<Dim> fluid_volume_stress(double pressure, double J, double V0, const Mat<Dim>* velocity_gradient,
+[[gnu::always_inline]] inline Mat<Dim> fluid_volume_stress(double pressure, double J, double V0, const Mat<Dim>* velocity_gradient,
                              double mu, double mu_b) {
   Mat<Dim> sigma = -pressure * Mat<Dim>::Identity();
   if (mu > 0.0) sigma += viscous_stress(*velocity_gradient, mu);

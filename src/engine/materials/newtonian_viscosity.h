@@ -7,8 +7,9 @@
 
 namespace ks {
 
+// Inlined into the per-particle passes (the measures pass is large enough that the compiler keeps calls).
 template <int Dim>
-Mat<Dim> viscous_stress(const Mat<Dim>& velocity_gradient, double viscosity) {
+[[gnu::always_inline]] inline Mat<Dim> viscous_stress(const Mat<Dim>& velocity_gradient, double viscosity) {
   const Mat<Dim> D = 0.5 * (velocity_gradient + velocity_gradient.transpose());
   return 2.0 * viscosity * (D - (D.trace() / 3.0) * Mat<Dim>::Identity());
 }
@@ -19,7 +20,7 @@ double viscous_out_of_plane_stress(const Mat<Dim>& velocity_gradient, double vis
 }
 
 template <int Dim>
-double viscous_dissipation_rate(const Mat<Dim>& velocity_gradient, double viscosity) {
+[[gnu::always_inline]] inline double viscous_dissipation_rate(const Mat<Dim>& velocity_gradient, double viscosity) {
   const Mat<Dim> D = 0.5 * (velocity_gradient + velocity_gradient.transpose());
   const double trace = D.trace();
   return 2.0 * viscosity * (D.squaredNorm() - trace * trace / 3.0);
