@@ -8,12 +8,23 @@
 #include <Eigen/SparseCore>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "engine/pressure/mac_grid.h"
 
 namespace ks {
+
+// The weighted moments of the particles about a cell centre (offsets in cells), for the linear fit of
+// their pressures that gives the cell its start-of-step pressure (stages/cell_fields.h).
+template <int Dim>
+struct PressureMoments {
+  double mass = 0.0, pressure = 0.0;  // sum w m, sum w m p
+  Vec<Dim> offset = Vec<Dim>::Zero(), pressure_offset = Vec<Dim>::Zero();  // sum w m dx, sum w m p dx
+  Mat<Dim> offset_offset = Mat<Dim>::Zero();  // sum w m dx dx^T
+  double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;  // of the particles' pressures
+};
 
 // How the last pressure solve went (series.csv: pressure_iterations, pressure_residual,
 // pressure_divergence).
@@ -34,9 +45,9 @@ struct PressureFields {
     node_known.assign(nodes, 0);
     node_known_before.assign(nodes, 0);
     const std::size_t n = grid.cell_count();
-    for (auto* field : {&volume, &mass, &mass_pressure, &fill, &density, &previous_pressure, &pressure,
-                        &tangent_modulus})
+    for (auto* field : {&volume, &mass, &fill, &density, &previous_pressure, &pressure, &tangent_modulus})
       field->assign(n, 0.0);
+    moments.assign(n, PressureMoments<Dim>{});
     unknown.assign(n, -1);
     for (int a = 0; a < Dim; ++a) {
       face_velocity[a].assign(grid.face_count(a), 0.0);
@@ -46,11 +57,13 @@ struct PressureFields {
   }
 
   MacGrid<Dim> grid;
-  // Per cell, ghosts included: sum_p w V_p, sum_p w m_p, sum_p w m_p p_p (quadratic B-spline weights at
-  // the cell centre); then fill = volume / h^d, density = mass / volume, previous_pressure = mass_pressure /
-  // mass, the tangent modulus at the cell's J = rho0 / density, and the solved pressure (ghost-fluid
-  // extrapolations in air cells next to the fluid, linear extrapolations in the wall ghosts).
-  std::vector<double> volume, mass, mass_pressure, fill, density, previous_pressure, pressure, tangent_modulus;
+  // Per cell, ghosts included: sum_p w V_p, sum_p w m_p (quadratic B-spline weights at the cell centre, the
+  // walls' images folded in); then fill = volume / h^d, density = mass / volume, previous_pressure (the
+  // linear fit of the particles' pressures at the centre, from `moments`), the tangent modulus at the
+  // cell's J = rho0 / density, and the solved pressure (ghost-fluid extrapolations in air cells next to the
+  // fluid, linear extrapolations in the wall ghosts).
+  std::vector<double> volume, mass, fill, density, previous_pressure, pressure, tangent_modulus;
+  std::vector<PressureMoments<Dim>> moments;  // of the particles themselves, no images
   std::vector<int> unknown;  // per cell: its row in the system, -1 for air and ghosts
   std::array<std::vector<double>, Dim> face_velocity, face_correction;  // u*, and -dt grad p / rho
   // dt / (rho_f h^2 theta_f) on a face with liquid on a side, 0 on a wall or between air cells: the
@@ -70,9 +83,9 @@ struct PressureFields {
 
   std::size_t bytes() const {
     std::size_t doubles = 0;
-    for (const auto* field : {&volume, &mass, &mass_pressure, &fill, &density, &previous_pressure, &pressure,
-                              &tangent_modulus})
+    for (const auto* field : {&volume, &mass, &fill, &density, &previous_pressure, &pressure, &tangent_modulus})
       doubles += field->capacity();
+    doubles += moments.capacity() * sizeof(PressureMoments<Dim>) / sizeof(double);
     for (int a = 0; a < Dim; ++a)
       doubles += face_velocity[a].capacity() + face_correction[a].capacity() + face_coefficient[a].capacity();
     doubles += static_cast<std::size_t>(rhs.size() + solution.size());
