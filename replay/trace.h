@@ -10,7 +10,8 @@
 //   nodes, at after_p2g (the grid as P2G left it): mass, momentum, velocity p/m, total force and its
 //     split: pressure -sum V sigma_pressure g, viscous -sum V tau g (g = grad w, or MLS-MPM's
 //     w D^-1 (x_i - x_p) under solver.force mls, as engine/transfers/p2g.h), gravity sum w m g, and
-//     boundary = total - the three (what the walls' mirror images put in); at after_grid_update:
+//     boundary = total - the three (what the walls' mirror images put in; the implicit integrator adds
+//     gravity in its grid update, so its total holds none and boundary none of it); at after_grid_update:
 //     velocity_new, acceleration (v_new - v) / dt, accelerated (0 where the small-mass rule held the
 //     node). The grid is unchanged after that (MUSL's remap aside) and cleared at end_of_step.
 // The particle set is fixed at the first traced stage (those inside the node box, plus the event's own
@@ -252,11 +253,11 @@ void TraceRecorder<Dim>::select(const Simulation<Dim>& sim) {
       {to_string(StepPoint::after_p2g),
        {field("mass", "kg", "m_i", 1), field("momentum", "kg m/s", "p_i", Dim),
         field("velocity", "m/s", "p_i / m_i (0 where m_i = 0)", Dim),
-        field("force", "N", "f_i, the total the update uses", Dim),
+        field("force", "N", "f_i, the scattered force (the implicit integrator's update adds m_i g)", Dim),
         field("force_pressure", "N", "-sum_p V_p sigma_pressure grad w_ip, real particles", Dim),
         field("force_viscous", "N", "-sum_p V_p tau_p grad w_ip, real particles", Dim),
         field("force_gravity", "N", "sum_p w_ip m_p g, real particles", Dim),
-        field("force_boundary", "N", "f_i - the three: what the walls' mirror images add", Dim)}});
+        field("force_boundary", "N", "f_i - the three scattered: what the walls' mirror images add", Dim)}});
   trace_.nodes.push_back(
       {to_string(StepPoint::after_grid_update),
        {field("velocity_new", "m/s", "v_i + dt f_i / m_i", Dim),
@@ -384,8 +385,9 @@ void TraceRecorder<Dim>::record_nodes_after_p2g(const Simulation<Dim>& sim) {
     trace_detail::append<Dim>(s.fields[4].values, pressure[k]);
     trace_detail::append<Dim>(s.fields[5].values, viscous[k]);
     trace_detail::append<Dim>(s.fields[6].values, gravity[k]);
+    const Vec<Dim> scattered_gravity = sim.model().implicit() ? Vec<Dim>::Zero() : gravity[k];
     trace_detail::append<Dim>(s.fields[7].values,
-                              Vec<Dim>(grid.force[i] - pressure[k] - viscous[k] - gravity[k]));
+                              Vec<Dim>(grid.force[i] - pressure[k] - viscous[k] - scattered_gravity));
   }
 }
 

@@ -18,9 +18,11 @@ StageList<Dim> implicit_pressure_stages(const Model<Dim>& model) {
   constexpr G2PParts moving_and_deforming{.velocity = true, .position = true, .deformation = true};
   StageList<Dim> list;
   add_step_start(list, model);
-  add_stress_and_p2g(list, model);  // the stress without its pressure
+  // The stress without its pressure; gravity at the nodes, where the solve's pressure balances it.
+  list.team("volume_stress", Touches::particles, volume_stress<Dim>);
+  list.add(std::make_unique<P2G<Dim, P2GFields{.mass = true, .momentum = true, .force = true}>>(BodyForce::at_nodes));
   list.observe(StepPoint::after_p2g);
-  list.team("grid_update", Touches::grid, grid_update<Dim>);
+  list.team("grid_update with gravity", Touches::grid, grid_update_with_gravity<Dim>);
   list.team("boundary_conditions", Touches::grid, boundary_conditions<Dim>);
   list.serial("cell_fields", cell_fields<Dim>);
   list.serial("pressure_solve", pressure_solve<Dim>);

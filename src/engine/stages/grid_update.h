@@ -25,4 +25,21 @@ void grid_update(Model<Dim>& model, TeamBarrier&) {
   });
 }
 
+// The implicit integrator's grid update: gravity as the body acceleration of every node's mass, m_i g, not
+// scattered and folded with the walls' images (stages/p2g.h, BodyForce::at_nodes): an image's gravity
+// points away from the fluid, so at the nodes within a kernel's reach of a floor the folded force falls
+// short of m_i g, while the solve's pressure gradient on the MAC faces has no images to match it.
+template <int Dim>
+void grid_update_with_gravity(Model<Dim>& model, TeamBarrier&) {
+  Grid<Dim>& grid = model.grid;
+  const double min_mass = model.min_acceleration_mass, dt = model.dt;
+  const Vec<Dim> gravity = model.gravity;
+  model.bins.for_each_own_active_node(grid, [&](int i) {
+    const double m = grid.mass[i];
+    grid.velocity[i] = velocity_from_momentum(grid.momentum[i], m);
+    grid.velocity_new[i] =
+        accelerated_velocity(grid.velocity[i], Vec<Dim>(grid.force[i] + m * gravity), m, min_mass, dt);
+  });
+}
+
 }  // namespace ks

@@ -3,6 +3,10 @@
 // affine momentum m_p C_p (x_i - x_p) when solver.transfer is apic; MLS-MPM's force when solver.force is
 // mls), then the walls' mirror images' share folded onto the domain (engine/boundary/symmetry_planes.h), so
 // that every node holds all its contributions. A team stage: the coloured scatter, a barrier, the fold.
+// Gravity is a particle force m_p g like the stress's (BodyForce::scattered), so its images fold with the
+// normal component negated, as the stress's do: the explicit schemes' balance of the two holds up to the
+// walls. The implicit integrator, whose pressure acts on the walls' faces without images, adds gravity at
+// the nodes instead (BodyForce::at_nodes, stages/grid_update.h).
 #include <string>
 #include <tuple>
 
@@ -13,13 +17,17 @@
 
 namespace ks {
 
+enum class BodyForce { scattered, at_nodes };
+
 template <int Dim, P2GFields Fields>
 class P2G final : public TeamStage<Dim> {
  public:
-  P2G() : TeamStage<Dim>(name(), Touches::both) {}
+  explicit P2G(BodyForce body_force = BodyForce::scattered)
+      : TeamStage<Dim>(name(body_force), Touches::both), body_force_(body_force) {}
 
   void prepare(Model<Dim>& model) override { pass_ = model.bins.begin_colored_pass(); }
   void team(Model<Dim>& model, TeamBarrier& barrier) override {
+    const Vec<Dim> gravity = body_force_ == BodyForce::scattered ? model.gravity : Vec<Dim>::Zero();
     std::visit(
         [&](const auto& kernel) {
           using Kernel = std::decay_t<decltype(kernel)>;
@@ -27,16 +35,16 @@ class P2G final : public TeamStage<Dim> {
           if constexpr (Fields.force && constant_inertia<Kernel>) {
             if (model.solver.force == ForceKind::mls) {
               p2g_by_team<Dim, Kernel, Fields.momentum, Fields, ForceKind::mls>(
-                  kernel, model.particles, model.volume_stress, model.gravity, model.bins, model.grid, pass_);
+                  kernel, model.particles, model.volume_stress, gravity, model.bins, model.grid, pass_);
               return;
             }
           }
           if (Fields.momentum && model.solver.transfer == TransferKind::apic)
             p2g_by_team<Dim, Kernel, Fields.momentum, Fields>(kernel, model.particles, model.volume_stress,
-                                                              model.gravity, model.bins, model.grid, pass_);
+                                                              gravity, model.bins, model.grid, pass_);
           else
             p2g_by_team<Dim, Kernel, false, Fields>(kernel, model.particles, model.volume_stress,
-                                                    model.gravity, model.bins, model.grid, pass_);
+                                                    gravity, model.bins, model.grid, pass_);
         },
         model.kernel);
     barrier.wait();
@@ -47,10 +55,11 @@ class P2G final : public TeamStage<Dim> {
   }
 
  private:
-  static std::string name() {
+  static std::string name(BodyForce body_force) {
     std::string fields;
+    const char* force = body_force == BodyForce::scattered ? "force" : "stress force";
     for (const auto& [on, field] : {std::pair{Fields.mass, "mass"}, std::pair{Fields.momentum, "momentum"},
-                                    std::pair{Fields.force, "force"}})
+                                    std::pair{Fields.force, force}})
       if (on) fields += std::string(fields.empty() ? "" : ", ") + field;
     return "p2g (" + fields + ")";
   }
@@ -63,6 +72,7 @@ class P2G final : public TeamStage<Dim> {
       return std::tuple<>();
   }
 
+  BodyForce body_force_;
   std::uint32_t pass_ = 0;
 };
 
