@@ -101,17 +101,19 @@ TEST_CASE("still water stays at rest on the column weight under the implicit int
   const double error =
       worst_pressure_mismatch(sim, scene.bodies.front().max.back(), 2.0 * scene.cell_size).relative_error;
   INFO("K = " << K << ": max speed " << max_speed << " m/s, worst column-weight error " << error);
-  // The layer starts on the continuum's hydrostatic J, and the grid's discrete equilibrium differs from it
-  // by up to a cell of head at the surface; releasing that mismatch moves the water at g h / c (the
-  // acoustic impedance), which matters only at a small K. Beyond it, each step's gravity g dt is removed
-  // to the solver's tolerance: 1e-6 m/s is 1e-4 of g dt_max. A null-space mode, a kick or a node the
-  // correction misses (the surface band of stages/pressure_correction.h) goes far above.
+  // The layer starts on the continuum's hydrostatic J, which the solve's discrete equilibrium meets when
+  // the cells' start-of-step pressure is the particles' field at the centres (a linear fit, exact at the
+  // surface) and gravity is not folded with the floor's images (stages/cell_fields.h, grid_update.h):
+  // nothing is released. What moves the water is what the cycle cell -> particle -> cell smooths of the
+  // pressure's curvature (B-splines: h^2 / 4 of it a step), which the compressibility term turns into a
+  // volume change; it scales as 1 / K^2 and stays within a fiftieth of the acoustic g h / c that a
+  // mismatch of a cell's head would release. Beyond it, each step's gravity g dt is removed to the
+  // solver's tolerance: 1e-6 m/s is 1e-4 of g dt_max. A null-space mode, a kick or a node the correction
+  // misses (the surface band of stages/pressure_correction.h) goes far above.
   const double g = std::abs(scene.gravity.back()), water_K = scene.materials.front().K;
   const double acoustic = std::isinf(water_K) ? 0.0 : g * scene.cell_size / std::sqrt(7.0 * water_K / 1000.0);
-  CHECK(max_speed < std::max(acoustic, 1e-6));
-  // 1 % of the column weight at K >= 1.5 MPa; at 15 kPa the soft layer is still ringing from its release
-  // (the acoustic adjustment above) and is held to the explicit integrator's 2 %.
-  CHECK(error <= (water_K < 1e5 ? 0.02 : 0.01));
+  CHECK(max_speed < std::max(0.02 * acoustic, 1e-6));
+  CHECK(error <= 0.01);
 }
 
 TEST_CASE("still water in a small 3D box stays at rest under the implicit integrator",
