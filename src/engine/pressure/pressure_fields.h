@@ -20,10 +20,11 @@ namespace ks {
 // their pressures that gives the cell its start-of-step pressure (stages/cell_fields.h).
 template <int Dim>
 struct PressureMoments {
-  double mass = 0.0, pressure = 0.0;  // sum w m, sum w m p
-  Vec<Dim> offset = Vec<Dim>::Zero(), pressure_offset = Vec<Dim>::Zero();  // sum w m dx, sum w m p dx
-  Mat<Dim> offset_offset = Mat<Dim>::Zero();  // sum w m dx dx^T
-  double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;  // of the particles' pressures
+  // sum w m, sum w m p; sum w m dx, sum w m p dx; sum w m dx dx^T; the particles' lowest and highest p.
+  double mass = 0.0, pressure = 0.0;
+  Vec<Dim> offset = Vec<Dim>::Zero(), pressure_offset = Vec<Dim>::Zero();
+  Mat<Dim> offset_offset = Mat<Dim>::Zero();
+  double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
 };
 
 // How the last pressure solve went (series.csv: pressure_iterations, pressure_residual,
@@ -63,7 +64,8 @@ struct PressureFields {
   // cell's J = rho0 / density, and the solved pressure (ghost-fluid extrapolations in air cells next to the
   // fluid, linear extrapolations in the wall ghosts).
   std::vector<double> volume, mass, fill, density, previous_pressure, pressure, tangent_modulus;
-  std::vector<PressureMoments<Dim>> moments;  // of the particles themselves, no images
+  // The fit's moments of the particles themselves, no images.
+  std::vector<PressureMoments<Dim>> moments;
   std::vector<int> unknown;  // per cell: its row in the system, -1 for air and ghosts
   std::array<std::vector<double>, Dim> face_velocity, face_correction;  // u*, and -dt grad p / rho
   // dt / (rho_f h^2 theta_f) on a face with liquid on a side, 0 on a wall or between air cells: the
@@ -83,7 +85,8 @@ struct PressureFields {
 
   std::size_t bytes() const {
     std::size_t doubles = 0;
-    for (const auto* field : {&volume, &mass, &fill, &density, &previous_pressure, &pressure, &tangent_modulus})
+    for (const auto* field :
+         {&volume, &mass, &fill, &density, &previous_pressure, &pressure, &tangent_modulus})
       doubles += field->capacity();
     doubles += moments.capacity() * sizeof(PressureMoments<Dim>) / sizeof(double);
     for (int a = 0; a < Dim; ++a)

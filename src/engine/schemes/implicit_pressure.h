@@ -20,7 +20,8 @@ StageList<Dim> implicit_pressure_stages(const Model<Dim>& model) {
   add_step_start(list, model);
   // The stress without its pressure; gravity at the nodes, where the solve's pressure balances it.
   list.team("volume_stress", Touches::particles, volume_stress<Dim>);
-  list.add(std::make_unique<P2G<Dim, P2GFields{.mass = true, .momentum = true, .force = true}>>(BodyForce::at_nodes));
+  list.add(std::make_unique<P2G<Dim, P2GFields{.mass = true, .momentum = true, .force = true}>>(
+      BodyForce::at_nodes));
   list.observe(StepPoint::after_p2g);
   list.team("grid_update with gravity", Touches::grid, grid_update_with_gravity<Dim>);
   list.team("boundary_conditions", Touches::grid, boundary_conditions<Dim>);

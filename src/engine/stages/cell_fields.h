@@ -32,8 +32,8 @@ double pressure_at_centre(const PressureMoments<Dim>& m) {
   if (m.mass <= 0.0) return 0.0;
   const Vec<Dim> centroid = m.offset / m.mass;
   const double mean = m.pressure / m.mass;
-  const Mat<Dim> covariance = m.offset_offset / m.mass - centroid * centroid.transpose() +
-                              pressure_fit_ridge * Mat<Dim>::Identity();
+  const Mat<Dim> covariance =
+      m.offset_offset / m.mass - centroid * centroid.transpose() + pressure_fit_ridge * Mat<Dim>::Identity();
   const Vec<Dim> gradient = covariance.inverse() * (m.pressure_offset / m.mass - mean * centroid);
   return std::clamp(mean - gradient.dot(centroid), m.lowest, m.highest);
 }

@@ -43,8 +43,8 @@ class P2G final : public TeamStage<Dim> {
             p2g_by_team<Dim, Kernel, Fields.momentum, Fields>(kernel, model.particles, model.volume_stress,
                                                               gravity, model.bins, model.grid, pass_);
           else
-            p2g_by_team<Dim, Kernel, false, Fields>(kernel, model.particles, model.volume_stress,
-                                                    gravity, model.bins, model.grid, pass_);
+            p2g_by_team<Dim, Kernel, false, Fields>(kernel, model.particles, model.volume_stress, gravity,
+                                                    model.bins, model.grid, pass_);
         },
         model.kernel);
     barrier.wait();
