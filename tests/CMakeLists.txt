@@ -4,7 +4,6 @@ add_executable(kickscope_tests
   test_scene.cpp
   test_io.cpp
   test_kernels.cpp
-  test_lanes.cpp
   test_materials.cpp
   test_transfers.cpp
   test_packing.cpp

@@ -11,7 +11,6 @@
 #include <utility>
 #include <vector>
 
-#include "engine/core/lanes.h"
 #include "engine/executor/particle_bins.h"
 #include "engine/executor/team_barrier.h"
 #include "engine/kernels/stencil.h"
@@ -74,8 +73,7 @@ void p2g_by_team(const Kernel& kernel, const Particles<Dim>& particles,
   Vec<Dim>* const force_data = grid.force.data();
   const double inv_h = 1.0 / grid.h;
   for_each_stencil_colored_by_team(
-      kernel, particles, bins, grid, pass,
-      [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) __attribute__((always_inline)) {
+      kernel, particles, bins, grid, pass, [&](std::uint32_t p, const Stencil<Dim, Kernel>& stencil) {
         // Local copies of the array addresses: the vector stores below may alias anything (Eigen's SIMD
         // types), and a pointer read through the closure would be reloaded after every node.
         double* const nodal_mass = mass_data;
@@ -91,51 +89,43 @@ void p2g_by_team(const Kernel& kernel, const Particles<Dim>& particles,
         if constexpr (Apic) mC = m * particles.affine[p];
         if constexpr (Fields.force) Vsigma = volume_stress[p];
         if constexpr (Dim == 2) {
-          // The tensor product factored by axis, a row of nodes at a time: per-row terms are formed once,
-          // and a row's nodes and components are the lanes of Lanes (engine/core/lanes.h), each the same
-          // expression as the node's scalar form (this loop is most of the step's cost).
+          // The tensor product factored by axis: per-row terms are formed once, so a node costs a few
+          // vector updates (this loop is most of the step's cost).
           constexpr int N = Kernel::support;
-          using Row = Lanes<2 * N>;  // both components of a row's N nodes, as they lie in the grid
-          using MassRow = Lanes<N>;
-          double w_x[2 * N], dw_x[2 * N], affine_x[2 * N], mls_stress_x[2 * N];
+          Vec<2> affine_x[N], mls_stress_x[N];
+          if constexpr (Apic)
+            for (int a = 0; a < N; ++a) affine_x[a] = mC.col(0) * stencil.dist[0][a];
           // MLS: -V sigma D^-1 (x_i - x_p) = S_x dist_a + S_y dist_b with S = -D^-1 V sigma, the form of the
           // affine momentum.
           Mat<2> mls_stress = Mat<2>::Zero();
-          if constexpr (mls) mls_stress = -constant_inverse_inertia<Kernel>(inv_h) * Vsigma;
-          for (int a = 0; a < N; ++a)
-            for (int c = 0; c < 2; ++c) {
-              w_x[2 * a + c] = stencil.w[0][a];
-              dw_x[2 * a + c] = stencil.dw[0][a];
-              if constexpr (Apic) affine_x[2 * a + c] = mC(c, 0) * stencil.dist[0][a];
-              if constexpr (mls) mls_stress_x[2 * a + c] = mls_stress(c, 0) * stencil.dist[0][a];
-            }
-          const Row row_w_x = Row::load(w_x), mg_row = Row::repeat(mg[0], mg[1]);
+          if constexpr (mls) {
+            mls_stress = -constant_inverse_inertia<Kernel>(inv_h) * Vsigma;
+            for (int a = 0; a < N; ++a) mls_stress_x[a] = mls_stress.col(0) * stencil.dist[0][a];
+          }
           for (int b = 0; b < N; ++b) {
             const double wb = stencil.w[1][b];
-            const Row w = row_w_x * Row::all(wb);
+            Vec<2> momentum_b = mv;
+            if constexpr (Apic) momentum_b += mC.col(1) * stencil.dist[1][b];
+            // -V sigma grad w with grad w = (dw_a w_b, w_a dw_b): the row's factors w_b, dw_b go in here.
+            const Vec<2> stress_x = Vsigma.col(0) * wb;
+            const Vec<2> stress_y = Vsigma.col(1) * stencil.dw[1][b];
+            Vec<2> force_b = mg;
+            if constexpr (mls) force_b += mls_stress.col(1) * stencil.dist[1][b];
             const int row = base + b * row_stride;
-            if constexpr (Fields.mass)
-              (MassRow::load(stencil.w[0]) * MassRow::all(wb) * MassRow::all(m)).add_to(nodal_mass + row);
-            if constexpr (Fields.momentum) {
-              Vec<2> momentum_b = mv;
-              if constexpr (Apic) momentum_b += mC.col(1) * stencil.dist[1][b];
-              const Row momentum = Row::repeat(momentum_b[0], momentum_b[1]);
-              if constexpr (Apic)
-                (w * (momentum + Row::load(affine_x))).add_to(nodal_momentum[row].data());
-              else
-                (w * momentum).add_to(nodal_momentum[row].data());
-            }
-            if constexpr (mls) {
-              const Vec<2> force_b = mg + mls_stress.col(1) * stencil.dist[1][b];
-              (w * (Row::repeat(force_b[0], force_b[1]) + Row::load(mls_stress_x)))
-                  .add_to(nodal_force[row].data());
-            } else if constexpr (Fields.force) {
-              // -V sigma grad w with grad w = (dw_a w_b, w_a dw_b): the row's factors w_b, dw_b go in here.
-              const Vec<2> stress_x = Vsigma.col(0) * wb;
-              const Vec<2> stress_y = Vsigma.col(1) * stencil.dw[1][b];
-              (w * mg_row - (Row::repeat(stress_x[0], stress_x[1]) * Row::load(dw_x) +
-                             Row::repeat(stress_y[0], stress_y[1]) * row_w_x))
-                  .add_to(nodal_force[row].data());
+            for (int a = 0; a < N; ++a) {
+              const int i = row + a;
+              const double w = stencil.w[0][a] * wb;
+              if constexpr (Fields.mass) nodal_mass[i] += w * m;
+              if constexpr (Fields.momentum) {
+                if constexpr (Apic)
+                  nodal_momentum[i] += w * (momentum_b + affine_x[a]);
+                else
+                  nodal_momentum[i] += w * momentum_b;
+              }
+              if constexpr (mls)
+                nodal_force[i] += w * (force_b + mls_stress_x[a]);
+              else if constexpr (Fields.force)
+                nodal_force[i] += w * mg - (stress_x * stencil.dw[0][a] + stress_y * stencil.w[0][a]);
             }
           }
         } else {
