@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <initializer_list>
 #include <random>
 #include <string>
@@ -266,4 +267,46 @@ TEST_CASE("Grid::node_of inverts Grid::index over the padded grid, ghosts includ
     physical += grid.is_physical(node);
   }
   CHECK(physical == static_cast<std::size_t>((cells + 1) * (cells + 1) * (cells + 1)));
+}
+
+// The 2D stencil of the branch-free kernels takes both axes at once (Stencil's weights_in_pairs): each
+// axis must hold the bits of the kernel's scalar form, with h not a power of two so that every product rounds.
+TEMPLATE_TEST_CASE("a 2D stencil formed two axes at a time has the bits of the scalar form, axis by axis",
+                   "[kernels]", ks::QuadraticBSplineKernel, ks::CubicBSplineKernel) {
+  static_assert(ks::Stencil<2, TestType>::weights_in_pairs);
+  constexpr int N = TestType::support;
+  const double h_rounding = 0.01, inv_h = 1.0 / h_rounding;
+  const ks::IVec<2> grid_cells(100, 200);
+  std::mt19937_64 rng(20261221);
+  std::uniform_real_distribution<double> along_x(0.0, 1.0), along_y(0.0, 2.0);
+  std::vector<ks::Vec<2>> points = {{0.0, 0.0}, {1.0, 2.0}, {0.005, 0.015}, {-0.0, 0.5}};
+  for (int k = 0; k < 2000; ++k) points.emplace_back(along_x(rng), along_y(rng));
+  for (const ks::Vec<2>& x : points) {
+    const ks::Stencil<2, TestType> paired(TestType{}, x, h_rounding, inv_h, grid_cells);
+    for (int d = 0; d < 2; ++d) {
+      const double xc = x[d] * inv_h;
+      int base = 0;
+      double w[N], dw[N], dist[N];
+      TestType{}.weights(xc, grid_cells[d], base, w, dw);
+      for (int a = 0; a < N; ++a) {
+        dw[a] *= inv_h;
+        dist[a] = (base + a - xc) * h_rounding;
+      }
+      INFO("x = (" << x[0] << ", " << x[1] << "), axis " << d);
+      CHECK(paired.base[d] == base);
+      CHECK(std::memcmp(paired.w[d], w, sizeof w) == 0);
+      CHECK(std::memcmp(paired.dw[d], dw, sizeof dw) == 0);
+      CHECK(std::memcmp(paired.dist[d], dist, sizeof dist) == 0);
+    }
+  }
+}
+
+TEST_CASE("fast_floor of a pair of doubles is the scalar fast_floor of each", "[kernels]") {
+  const double values[] = {0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999999999, -2.000000001, 1e9, -1e9, 0.49999999999999994};
+  for (double a : values)
+    for (double b : values) {
+      const ks::IntPair floors = ks::fast_floor(ks::DoublePair{a, b});
+      CHECK(floors[0] == ks::fast_floor(a));
+      CHECK(floors[1] == ks::fast_floor(b));
+    }
 }

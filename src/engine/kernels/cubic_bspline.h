@@ -15,10 +15,12 @@ struct CubicBSplineKernel {
   static constexpr bool affine_from_gradient = false;
   static constexpr double inertia_in_cells = 1.0 / 3.0;  // D_p / h^2, the same for every particle
 
-  [[gnu::always_inline]] void weights(double x, int /*cells*/, int& base, double* w, double* dw) const {
+  // For one axis (Real double, Index int) or two at once (DoublePair, IntPair: engine/core/fast_floor.h).
+  template <class Real, class Index>
+  [[gnu::always_inline]] void weights(Real x, Index /*cells*/, Index& base, Real* w, Real* dw) const {
     base = fast_floor(x) - 1;
-    const double f = x - base;              // in [1, 2): distances to the nodes are f, f-1, 2-f, 3-f
-    const double u = f - 1.0, s = 2.0 - f;  // u, s in [0, 1]
+    const Real f = x - as_real(base);     // in [1, 2): distances to the nodes are f, f-1, 2-f, 3-f
+    const Real u = f - 1.0, s = 2.0 - f;  // u, s in [0, 1]
     w[0] = s * s * s / 6.0;
     w[1] = 0.5 * u * u * u - u * u + 2.0 / 3.0;
     w[2] = 0.5 * s * s * s - s * s + 2.0 / 3.0;

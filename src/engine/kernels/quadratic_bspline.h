@@ -15,10 +15,12 @@ struct QuadraticBSplineKernel {
   static constexpr bool affine_from_gradient = false;
   static constexpr double inertia_in_cells = 0.25;  // D_p / h^2, the same for every particle
 
-  [[gnu::always_inline]] void weights(double x, int /*cells*/, int& base, double* w, double* dw) const {
+  // For one axis (Real double, Index int) or two at once (DoublePair, IntPair: engine/core/fast_floor.h).
+  template <class Real, class Index>
+  [[gnu::always_inline]] void weights(Real x, Index /*cells*/, Index& base, Real* w, Real* dw) const {
     base = fast_floor(x - 0.5);
-    const double f = x - base;  // in [0.5, 1.5)
-    const double a = 1.5 - f, b = f - 1.0, c = f - 0.5;
+    const Real f = x - as_real(base);  // in [0.5, 1.5)
+    const Real a = 1.5 - f, b = f - 1.0, c = f - 0.5;
     w[0] = 0.5 * a * a;
     w[1] = 0.75 - b * b;
     w[2] = 0.5 * c * c;

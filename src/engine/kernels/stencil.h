@@ -53,6 +53,23 @@ struct Stencil {
   // With 1/h given: the transfers hoist the division out of their particle loops.
   [[gnu::always_inline]] Stencil(const Kernel& kernel, const Vec<Dim>& x, double h, double inv_h,
                                  const IVec<Dim>& cells) {
+    if constexpr (Dim == 2 && weights_in_pairs) {
+      // Both axes at once, lane d the scalar form's axis d.
+      const DoublePair xc = DoublePair{x[0], x[1]} * inv_h;
+      IntPair first;
+      DoublePair wa[N], dwa[N];
+      kernel.weights(xc, IntPair{cells[0], cells[1]}, first, wa, dwa);
+      for (int d = 0; d < 2; ++d) base[d] = first[d];
+      for (int a = 0; a < N; ++a) {
+        const DoublePair dw_per_metre = dwa[a] * inv_h, dx = (as_real(first + a) - xc) * h;
+        for (int d = 0; d < 2; ++d) {
+          w[d][a] = wa[a][d];
+          dw[d][a] = dw_per_metre[d];
+          dist[d][a] = dx[d];
+        }
+      }
+      return;
+    }
     for (int d = 0; d < Dim; ++d) {
       const double xc = x[d] * inv_h;
       kernel.weights(xc, cells[d], base[d], w[d], dw[d]);
@@ -62,6 +79,10 @@ struct Stencil {
       }
     }
   }
+
+  // Whether the kernel's weights take both axes of a 2D stencil at once (branch-free formulas).
+  static constexpr bool weights_in_pairs =
+      requires(const Kernel& k, DoublePair x, IntPair i, DoublePair* v) { k.weights(x, i, i, v, v); };
 
   // Calls f(offset, weight, weight gradient, x_i - x_p) for every node of the stencil; `offset` is the
   // node's index in a grid whose strides are `stride`, relative to the base node.
