@@ -270,7 +270,8 @@ TEST_CASE("Grid::node_of inverts Grid::index over the padded grid, ghosts includ
 }
 
 // The 2D stencil of the branch-free kernels takes both axes at once (Stencil's weights_in_pairs): each
-// axis must hold the bits of the kernel's scalar form, with h not a power of two so that every product rounds.
+// axis must hold the bits of the kernel's scalar form, with h not a power of two so that every product
+// rounds.
 TEMPLATE_TEST_CASE("a 2D stencil formed two axes at a time has the bits of the scalar form, axis by axis",
                    "[kernels]", ks::QuadraticBSplineKernel, ks::CubicBSplineKernel) {
   static_assert(ks::Stencil<2, TestType>::weights_in_pairs);
@@ -302,7 +303,8 @@ TEMPLATE_TEST_CASE("a 2D stencil formed two axes at a time has the bits of the s
 }
 
 TEST_CASE("fast_floor of a pair of doubles is the scalar fast_floor of each", "[kernels]") {
-  const double values[] = {0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999999999, -2.000000001, 1e9, -1e9, 0.49999999999999994};
+  const double values[] = {
+      0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999999999, -2.000000001, 1e9, -1e9, 0.49999999999999994};
   for (double a : values)
     for (double b : values) {
       const ks::IntPair floors = ks::fast_floor(ks::DoublePair{a, b});

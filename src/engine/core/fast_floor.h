@@ -19,7 +19,11 @@ inline IntPair fast_floor(DoublePair x) {
 }
 
 // An index as a coordinate: the conversion the scalar expression `x - base` makes implicitly.
-inline double as_real(int i) { return i; }
-inline DoublePair as_real(IntPair i) { return __builtin_convertvector(i, DoublePair); }
+inline double as_real(int i) {
+  return i;
+}
+inline DoublePair as_real(IntPair i) {
+  return __builtin_convertvector(i, DoublePair);
+}
 
 }  // namespace ks

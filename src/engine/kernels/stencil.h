@@ -81,8 +81,9 @@ struct Stencil {
   }
 
   // Whether the kernel's weights take both axes of a 2D stencil at once (branch-free formulas).
-  static constexpr bool weights_in_pairs =
-      requires(const Kernel& k, DoublePair x, IntPair i, DoublePair* v) { k.weights(x, i, i, v, v); };
+  static constexpr bool weights_in_pairs = requires(const Kernel& k, DoublePair x, IntPair i, DoublePair* v) {
+    k.weights(x, i, i, v, v);
+  };
 
   // Calls f(offset, weight, weight gradient, x_i - x_p) for every node of the stencil; `offset` is the
   // node's index in a grid whose strides are `stride`, relative to the base node.
