@@ -14,15 +14,27 @@ Vec<Dim> accelerated_velocity(const Vec<Dim>& velocity, const Vec<Dim>& force, d
   return mass > 0.0 && mass >= min_mass ? Vec<Dim>(velocity + (dt / mass) * force) : velocity;
 }
 
-template <int Dim>
-void grid_update(Model<Dim>& model, TeamBarrier&) {
+// v_i and v_i^{n+1} of every node the particles touched; with `GravityAtNodes`, f_i + m_i g in place of f_i.
+template <int Dim, bool GravityAtNodes>
+void update_node_velocities(Model<Dim>& model) {
   Grid<Dim>& grid = model.grid;
   const double min_mass = model.min_acceleration_mass, dt = model.dt;
+  const Vec<Dim> gravity = model.gravity;
   model.bins.for_each_own_active_node(grid, [&](int i) {
     const double m = grid.mass[i];
     grid.velocity[i] = velocity_from_momentum(grid.momentum[i], m);
-    grid.velocity_new[i] = accelerated_velocity(grid.velocity[i], grid.force[i], m, min_mass, dt);
+    if constexpr (GravityAtNodes)
+      grid.velocity_new[i] =
+          accelerated_velocity(grid.velocity[i], Vec<Dim>(grid.force[i] + m * gravity), m, min_mass, dt);
+    else
+      grid.velocity_new[i] = accelerated_velocity(grid.velocity[i], grid.force[i], m, min_mass, dt);
   });
+}
+
+// The grid update of the explicit schemes: gravity is in f_i, scattered from the particles (stages/p2g.h).
+template <int Dim>
+void grid_update(Model<Dim>& model, TeamBarrier&) {
+  update_node_velocities<Dim, false>(model);
 }
 
 // The implicit integrator's grid update: gravity as the body acceleration of every node's mass, m_i g, not
@@ -31,15 +43,7 @@ void grid_update(Model<Dim>& model, TeamBarrier&) {
 // short of m_i g, while the solve's pressure gradient on the MAC faces has no images to match it.
 template <int Dim>
 void grid_update_with_gravity(Model<Dim>& model, TeamBarrier&) {
-  Grid<Dim>& grid = model.grid;
-  const double min_mass = model.min_acceleration_mass, dt = model.dt;
-  const Vec<Dim> gravity = model.gravity;
-  model.bins.for_each_own_active_node(grid, [&](int i) {
-    const double m = grid.mass[i];
-    grid.velocity[i] = velocity_from_momentum(grid.momentum[i], m);
-    grid.velocity_new[i] =
-        accelerated_velocity(grid.velocity[i], Vec<Dim>(grid.force[i] + m * gravity), m, min_mass, dt);
-  });
+  update_node_velocities<Dim, true>(model);
 }
 
 }  // namespace ks
