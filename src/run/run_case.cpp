@@ -4,7 +4,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -136,10 +135,7 @@ class CaseRun {
 
   nlohmann::json run() {
     ProgressLine progress(options_.progress);
-    const auto start = std::chrono::steady_clock::now();
-    auto elapsed = [&] {
-      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    };
+    const Stopwatch run_watch;
     while (!sim_.reached_end_time() && (options_.end_step < 0 || sim_.clock().step < options_.end_step)) {
       const Stopwatch step_watch;
       sim_.step();
@@ -149,10 +145,10 @@ class CaseRun {
                        sim_.clock().step, sim_.clock().time, sim_.clock().last_dt, sim_.effective_cfl(),
                        sim_.measures().max_speed);
       if (!record_step()) break;
-      progress.update(sim_.clock().time, scene_.end_time, sim_.clock().step, elapsed());
+      progress.update(sim_.clock().time, scene_.end_time, sim_.clock().step, run_watch.seconds());
     }
     writer_.drain();
-    const double wall = elapsed();
+    const double wall = run_watch.seconds();
     progress.finish();
     series_->flush();
     nlohmann::json summary = summary_json(wall);
@@ -458,7 +454,7 @@ class CaseRun {
   } part_seconds_;  // of this process's steps (a resumed run's since its resume)
   double next_frame_time_ = 0.0;
   std::size_t kicks_seen_ = 0, frames_posted_ = 0;
-  // Last: destroyed first, it finishes its tasks on the outputs above while they still exist.
+  // After the outputs: destroyed before them, it finishes its tasks on them while they still exist.
   BackgroundWriter writer_;
   std::string status_ = "completed", reason_;
 };
