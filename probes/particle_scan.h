@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <tuple>
@@ -314,67 +315,139 @@ class ParticleScan {
     return pass;
   }
 
-  // Particles [begin, end): their histories, and the chunk's largest velocity change and cond(F), its
-  // candidates and its moves, in array order.
+  // Particles [begin, end) (at most kChunk): their histories, and the chunk's largest velocity change and
+  // cond(F), its candidates and its moves, in array order. The per-particle work is in loops over plain
+  // doubles and floats that the compiler vectorises (no branch, no push_back, elementwise operations: the
+  // values of the scalar form): the motions, then the cells, kept in the chunk's scratch; the rare
+  // candidates and moves are then listed from the scratch.
   static void scan_chunk(const Pass pass, int begin, int end, ScanTotals& partial,
                          std::vector<Candidate>& found, std::vector<Move>& moved) {
     found.clear();
     moved.clear();
-    ScanExtreme hardest, stiffest;
-    for (int p = begin; p < end; ++p) {
-      const Motion motion = update_motion(pass, p);
-      hardest.take(motion.dv2, p);
-      const int linear = update_cell(pass, p, moved);
-      if (is_candidate(pass, motion, p))
-        found.push_back({linear, static_cast<std::uint32_t>(p), std::sqrt(motion.dv2) * pass.inv_dt,
-                         std::sqrt(motion.recent_before)});
-      update_deformation(pass, p, stiffest);
-    }
-    partial.acceleration = hardest, partial.condition = stiffest;
-    partial.changed_cell = static_cast<int>(moved.size());
+    const int n = end - begin;
+    ChunkScratch s;
+    motions_of(pass, begin, n, s);
+    const int changed = cells_of(pass, begin, n, s);
+    const ChunkMaxima maxima = maxima_of(s, n);
+    // With no motion above the candidates' limits (a NaN passes none of them), the chunk has none.
+    if (maxima.dv2 > pass.kick_dv2 || maxima.dv2 > pass.strong_dv2 || maxima.speed2 > pass.kick_speed2)
+      for (int k = 0; k < n; ++k)
+        if (is_candidate(pass, s, k, begin + k))
+          found.push_back({s.cell[k], static_cast<std::uint32_t>(begin + k), std::sqrt(s.dv2[k]) * pass.inv_dt,
+                           std::sqrt(s.recent_before[k])});
+    if (changed > 0)
+      for (int k = 0; k < n; ++k)
+        if (s.moved[k]) moved.push_back({static_cast<std::uint32_t>(begin + k), s.cell[k]});
+    ScanExtreme stiffest;
+    if (pass.grad_v || pass.deformation)
+      for (int p = begin; p < end; ++p) update_deformation(pass, p, stiffest);
+    partial.acceleration = largest_change(s, maxima.dv2, begin, n), partial.condition = stiffest;
+    partial.changed_cell = changed;
   }
 
-  // A particle's motion this step: |v^{n+1} - v^n|^2, |v^{n+1}|^2, and its recent mean square speed before
-  // this step's blend.
-  struct Motion {
-    double dv2, speed2;
-    float recent_before;
+  // A chunk's per-particle results between its passes.
+  struct ChunkScratch {
+    double dv2[kChunk];            // |v^{n+1} - v^n|^2
+    double speed2[kChunk];         // |v^{n+1}|^2
+    float recent_before[kChunk];   // the recent mean square speed before this step's blend
+    int cell[kChunk];              // the linear cell
+    unsigned char moved[kChunk];   // the cell differs from the previous one
   };
 
-  // Takes the particle's velocity for the next step's change, keeps this step's velocity change and blends
-  // its speed into the recent mean square speed.
-  static Motion update_motion(const Pass& pass, int p) {
-    const Vec<Dim> v = pass.velocity[p];
-    const double dv2 = (v - pass.last_velocity[p]).squaredNorm(), speed2 = v.squaredNorm();
-    pass.last_velocity[p] = v;
-    pass.change2[p] = static_cast<float>(dv2);
-    const float before = pass.recent[p];
-    pass.recent[p] = before + pass.blend * (static_cast<float>(speed2) - before);
-    return {dv2, speed2, before};
+  // Takes each particle's velocity for the next step's change, keeps this step's velocity change and
+  // blends its speed into the recent mean square speed.
+  static void motions_of(const Pass& pass, int begin, int n, ChunkScratch& s) {
+    const double* __restrict v = pass.velocity[begin].data();
+    double* __restrict last = pass.last_velocity[begin].data();
+    float* __restrict change2 = pass.change2 + begin;
+    float* __restrict recent = pass.recent + begin;
+    const float blend = pass.blend;
+#pragma omp simd
+    for (int k = 0; k < n; ++k) {
+      double dv2 = 0.0, speed2 = 0.0;
+      for (int d = 0; d < Dim; ++d) {
+        const double vd = v[k * Dim + d], change = vd - last[k * Dim + d];
+        dv2 += change * change, speed2 += vd * vd;
+        last[k * Dim + d] = vd;
+      }
+      s.dv2[k] = dv2, s.speed2[k] = speed2;
+      change2[k] = static_cast<float>(dv2);
+      const float before = recent[k];
+      s.recent_before[k] = before;
+      recent[k] = before + blend * (static_cast<float>(speed2) - before);
+    }
   }
 
-  // The particle's linear cell, kept as its previous cell; a change of cell is listed in `moved`.
-  static int update_cell(const Pass& pass, int p, std::vector<Move>& moved) {
-    const Vec<Dim> x = pass.position[p];
-    int linear = 0, stride = 1;
-    for (int d = 0; d < Dim; ++d) {
-      // Kept in range (and NaN mapped into it): a blown-up particle must not overflow the floor.
-      double xc = x[d] * pass.inv_h;
-      if (!(xc > 0.0)) xc = 0.0;
-      if (!(xc < pass.cells[d] - 0.5)) xc = pass.cells[d] - 0.5;
-      linear += static_cast<int>(xc) * stride, stride *= pass.cells[d];  // xc >= 0: truncation is floor
+  // The chunk's largest velocity change and speed (squared; a NaN is never the largest, -inf for a chunk
+  // of NaNs), two lanes at a time.
+  struct ChunkMaxima {
+    double dv2, speed2;
+  };
+  static ChunkMaxima maxima_of(const ChunkScratch& s, int n) {
+    constexpr double none = -std::numeric_limits<double>::infinity();
+    DoublePair dv2 = {none, none}, speed2 = {none, none};
+    int k = 0;
+    for (; k + 1 < n; k += 2) {
+      DoublePair pair;
+      std::memcpy(&pair, &s.dv2[k], sizeof pair);
+      dv2 = pair > dv2 ? pair : dv2;
+      std::memcpy(&pair, &s.speed2[k], sizeof pair);
+      speed2 = pair > speed2 ? pair : speed2;
     }
-    if (pass.last_cell[p] != linear) moved.push_back({static_cast<std::uint32_t>(p), linear});
-    pass.last_cell[p] = linear;
-    return linear;
+    ChunkMaxima maxima{std::max(dv2[0], dv2[1]), std::max(speed2[0], speed2[1])};
+    if (k < n) {
+      if (s.dv2[k] > maxima.dv2) maxima.dv2 = s.dv2[k];
+      if (s.speed2[k] > maxima.speed2) maxima.speed2 = s.speed2[k];
+    }
+    return maxima;
+  }
+
+  // The chunk's largest velocity change `largest` and the first particle that has it: what
+  // ScanExtreme::take over the chunk in order gives.
+  static ScanExtreme largest_change(const ChunkScratch& s, double largest, int begin, int n) {
+    ScanExtreme extreme;
+    if (largest > extreme.value)
+      for (int k = 0; k < n; ++k)
+        if (s.dv2[k] == largest) {
+          extreme.take(largest, begin + k);
+          break;
+        }
+    return extreme;
+  }
+
+  // Each particle's linear cell, kept as its previous cell; returns how many changed cell (flagged in
+  // `s.moved`).
+  static int cells_of(const Pass& pass, int begin, int n, ChunkScratch& s) {
+    const double* __restrict x = pass.position[begin].data();
+    int* __restrict last = pass.last_cell + begin;
+    double top[Dim];
+    for (int d = 0; d < Dim; ++d) top[d] = pass.cells[d] - 0.5;
+    const double inv_h = pass.inv_h;
+    int changed = 0;
+#pragma omp simd reduction(+ : changed)
+    for (int k = 0; k < n; ++k) {
+      int linear = 0, stride = 1;
+      for (int d = 0; d < Dim; ++d) {
+        // Kept in range (and NaN mapped into it): a blown-up particle must not overflow the conversion.
+        double xc = x[k * Dim + d] * inv_h;
+        xc = xc > 0.0 ? xc : 0.0;
+        xc = xc < top[d] ? xc : top[d];
+        linear += static_cast<int>(xc) * stride, stride *= pass.cells[d];  // xc >= 0: truncation is floor
+      }
+      const bool move = last[k] != linear;
+      s.cell[k] = linear, s.moved[k] = move, changed += move;
+      last[k] = linear;
+    }
+    return changed;
   }
 
   // A kick detector's candidate: quiet before, once deformed and now accelerated above kick_acceleration;
-  // or accelerated above strong_acceleration; or faster than kick_speed.
-  static bool is_candidate(const Pass& pass, const Motion& motion, int p) {
-    return (motion.recent_before < pass.quiet_speed2 && motion.dv2 > pass.kick_dv2 &&
+  // or accelerated above strong_acceleration; or faster than kick_speed. (Particle k of the chunk, p of
+  // the array.)
+  static bool is_candidate(const Pass& pass, const ChunkScratch& s, int k, int p) {
+    return (s.recent_before[k] < pass.quiet_speed2 && s.dv2[k] > pass.kick_dv2 &&
             pass.settled[p] > pass.deformed_rate) ||
-           motion.dv2 > pass.strong_dv2 || motion.speed2 > pass.kick_speed2;
+           s.dv2[k] > pass.strong_dv2 || s.speed2[k] > pass.kick_speed2;
   }
 
   // On history steps: the particle's peak |grad v| (and its step) and this window's peak, its cond(F) and

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -136,28 +137,59 @@ TEST_CASE("the particle scan follows the engine's re-sorts and measures accelera
   ks_test::SingleThread one;
   const ks::Scene scene = ks::load_scene(case_path("dam_break"), {"solver.sort_interval=3"});
   ks::Simulation<2> sim(scene);
-  ks::ParticleScan<2> scan(sim, {.quiet_window = 50});
+  // Candidates by the strong-acceleration rule alone, at a limit some particles pass and others do not.
+  const double strong = 9.0;
+  ks::ParticleScan<2> scan(sim, {.kick_acceleration = std::numeric_limits<double>::infinity(),
+                                 .strong_acceleration = strong,
+                                 .kick_speed = std::numeric_limits<double>::infinity(),
+                                 .quiet_window = 50});
   sim.set_observer(nullptr, scan.needs());
-  // Velocity by id before each step, to compute |dv| / dt independently of the scan's arrays.
+  // Velocity and cell by id before each step, to compute |dv| / dt and the moves independently of the
+  // scan's arrays.
   std::vector<ks::Vec<2>> before(sim.particles().size());
+  std::vector<int> cell_before(sim.particles().size());
+  std::size_t steps_with_candidates = 0, steps_with_others = 0;
   for (int s = 0; s < 40; ++s) {
-    for (std::size_t p = 0; p < sim.particles().size(); ++p)
+    for (std::size_t p = 0; p < sim.particles().size(); ++p) {
       before[sim.particles().id[p]] = sim.particles().velocity[p];
+      cell_before[sim.particles().id[p]] = ks::ParticleScan<2>::linear_cell(sim.particles().position[p], sim.grid());
+    }
     sim.step();
     scan.update(sim);
-    double largest = 0.0;
+    double largest = -1.0;
+    std::int64_t largest_at = -1;
+    std::vector<std::uint32_t> candidates, moves;
+    const double strong_dv2 = std::pow(strong * sim.step_dt(), 2);
     for (std::size_t p = 0; p < sim.particles().size(); ++p) {
-      const double a = (sim.particles().velocity[p] - before[sim.particles().id[p]]).norm() / sim.step_dt();
-      largest = std::max(largest, a);
+      const double dv2 = (sim.particles().velocity[p] - before[sim.particles().id[p]]).squaredNorm();
+      const double a = std::sqrt(dv2) / sim.step_dt();
+      if (dv2 > largest) largest = dv2, largest_at = static_cast<std::int64_t>(p);
+      if (dv2 > strong_dv2) candidates.push_back(static_cast<std::uint32_t>(p));
+      if (ks::ParticleScan<2>::linear_cell(sim.particles().position[p], sim.grid()) !=
+          cell_before[sim.particles().id[p]])
+        moves.push_back(static_cast<std::uint32_t>(p));
       // Single-precision history: a relative error of about 1e-7 of the speed per step.
       REQUIRE(scan.acceleration(p) == Approx(a).margin(1e-5 / sim.step_dt()).epsilon(1e-3));
     }
-    REQUIRE(scan.totals.acceleration.value == Approx(largest).margin(1e-5 / sim.step_dt()).epsilon(1e-3));
+    // The largest change is the first particle's that has it, its value from the double velocities.
+    REQUIRE(scan.totals.acceleration.index == largest_at);
+    REQUIRE(scan.totals.acceleration.value == std::sqrt(largest) * (1.0 / sim.step_dt()));
+    // Candidates and moves: every one, in array order.
+    std::vector<std::uint32_t> found, moved;
+    for (const auto& c : scan.candidates) found.push_back(c.particle);
+    for (const auto& m : scan.moves) moved.push_back(m.particle);
+    REQUIRE(found == candidates);
+    REQUIRE(moved == moves);
+    REQUIRE(scan.totals.changed_cell == static_cast<int>(moves.size()));
+    steps_with_candidates += !candidates.empty();
+    steps_with_others += candidates.size() < sim.particles().size();
     // The cells the scan keeps are the particles' cells now.
     for (std::size_t p = 0; p < sim.particles().size(); ++p)
       REQUIRE(scan.previous_cell[p] ==
               ks::ParticleScan<2>::linear_cell(sim.particles().position[p], sim.grid()));
   }
+  CHECK(steps_with_candidates > 0);
+  CHECK(steps_with_others > 0);
   CHECK(sim.resorts() >= 13);
 }
 
