@@ -17,6 +17,7 @@
 #include <optional>
 #include <utility>
 
+#include "probes/grid_scan.h"
 #include "probes/probe.h"
 
 namespace ks {
@@ -24,8 +25,9 @@ namespace ks {
 template <int Dim>
 class EnergyProbe final : public Probe<Dim> {
  public:
-  EnergyProbe(const ProbesSpec::Energy& spec, const Simulation<Dim>& sim)
-      : spec_(spec), initial_(sim.measures().total_energy()), scale_(std::abs(initial_)) {
+  // `grid` is the probe set's pass over the nodes, updated at after_grid_update before this probe looks.
+  EnergyProbe(const ProbesSpec::Energy& spec, const Simulation<Dim>& sim, const GridScan<Dim>& grid)
+      : spec_(spec), grid_(grid), initial_(sim.measures().total_energy()), scale_(std::abs(initial_)) {
     record(sim.clock().step, initial_);
   }
 
@@ -49,9 +51,8 @@ class EnergyProbe final : public Probe<Dim> {
 
   void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     if (stage == StepPoint::after_grid_update) {  // the measures are still the start of the step's
-      const auto [grid_kinetic, updated_grid_kinetic] = grid_kinetic_energies(sim);
-      residual_transfers_ += grid_kinetic - sim.measures().kinetic_energy;
-      updated_grid_kinetic_ = updated_grid_kinetic;
+      residual_transfers_ += grid_.totals().kinetic - sim.measures().kinetic_energy;
+      updated_grid_kinetic_ = grid_.totals().updated_kinetic;
       return;
     }
     if (updated_grid_kinetic_) residual_transfers_ += sim.measures().kinetic_energy - *updated_grid_kinetic_;
@@ -90,46 +91,6 @@ class EnergyProbe final : public Probe<Dim> {
   }
 
  private:
-  // sum 1/2 m_i |v_i|^2 over the nodes the particles touched this step (the others hold no mass), each
-  // node by the domain's share of it: a wall node holds its own mirror image too (boundary/symmetry_planes.h:
-  // its mass doubles), so half of it is the domain's, a quarter of a corner node. For v_i = p_i / m_i and
-  // for v_i^{n+1}, in one pass over the nodes.
-  // Rows of nodes (slabs across the last axis; in parallel on a large grid), combined in row order: the same
-  // values for any thread count.
-  std::pair<double, double> grid_kinetic_energies(const Simulation<Dim>& sim) {
-    const Grid<Dim>& grid = sim.grid();
-    const PhysicalRows<Dim> rows(sim.active_nodes(), grid.cells);
-    row_sums_.assign(rows.count, {0.0, 0.0});
-#pragma omp parallel for schedule(static) if (rows.worth_threads())
-    for (int r = 0; r < rows.count; ++r) {
-      double energy = 0.0, updated_energy = 0.0;
-      const double* const mass = grid.mass.data();
-      const Vec<Dim>* const velocity = grid.velocity.data();
-      const Vec<Dim>* const velocity_new = grid.velocity_new.data();
-      for_each_physical_x_run(rows.row(r), grid, [&](int first, const IVec<Dim>& node, int count) {
-        double run_share = 1.0;  // of the run's axes but x
-        for (int d = 1; d < Dim; ++d)
-          if (node[d] == 0 || node[d] == grid.cells[d]) run_share *= 0.5;
-        // The sums carried through the run in registers (through the references, every add would be a
-        // store and a load), in the same order.
-        double e = energy, updated_e = updated_energy;
-        const int last_x = grid.cells[0];
-        for (int k = 0; k < count; ++k) {
-          const int x = node[0] + k, i = first + k;
-          const double share = x == 0 || x == last_x ? 0.5 * run_share : run_share;
-          const double half_m = 0.5 * share * mass[i];
-          e += half_m * velocity[i].squaredNorm();
-          updated_e += half_m * velocity_new[i].squaredNorm();
-        }
-        energy = e, updated_energy = updated_e;
-      });
-      row_sums_[r] = {energy, updated_energy};
-    }
-    std::pair<double, double> energies{0.0, 0.0};
-    for (const auto& [row, updated_row] : row_sums_) energies.first += row, energies.second += updated_row;
-    return energies;
-  }
-
   // Keeps the window's minimum at the front: a deque of increasing values (amortised O(1) per step).
   void record(std::int64_t step, double value) {
     while (!window_.empty() && window_.back().second >= value) window_.pop_back();
@@ -138,11 +99,11 @@ class EnergyProbe final : public Probe<Dim> {
   }
 
   ProbesSpec::Energy spec_;
+  const GridScan<Dim>& grid_;
   double initial_, scale_;
   double residual_ = 0.0, rise_ = 0.0;
   double residual_transfers_ = 0.0;
   std::optional<double> updated_grid_kinetic_;       // K_grid(v^{n+1}) of the step in progress
-  std::vector<std::pair<double, double>> row_sums_;  // grid_kinetic_energies', kept between calls
   std::deque<std::pair<std::int64_t, double>> window_;
   Alarm alarm_;
 };

@@ -1,6 +1,6 @@
 #pragma once
-// The probes a scene asks for (its `probes` block), the per-particle history they share and the kick
-// detector, shown the run as one StageObserver. The run loop reads the series values, the events of each
+// The probes a scene asks for (its `probes` block), the passes over the particles and the nodes they share
+// and the kick detector, shown the run as one StageObserver. The run loop reads the series values, the events of each
 // step and whether the policy says stop.
 #include <map>
 #include <memory>
@@ -9,6 +9,7 @@
 #include "probes/cfl_probe.h"
 #include "probes/energy_probe.h"
 #include "probes/f_condition_probe.h"
+#include "probes/grid_scan.h"
 #include "probes/grid_crossing_probe.h"
 #include "probes/integrity_probe.h"
 #include "probes/jacobian_probe.h"
@@ -37,8 +38,12 @@ class ProbeSet final : public StageObserver<Dim> {
       limits.kick_speed = limits.kick_acceleration = limits.strong_acceleration =
           std::numeric_limits<double>::infinity();
     scan_ = std::make_unique<ParticleScan<Dim>>(sim, limits);
-    if (spec.small_mass.enabled) add(std::make_unique<SmallMassProbe<Dim>>(spec.small_mass, scales));
-    if (spec.energy.enabled) energy_ = add(std::make_unique<EnergyProbe<Dim>>(spec.energy, sim));
+    if (spec.small_mass.enabled || spec.energy.enabled)
+      grid_scan_ = std::make_unique<GridScan<Dim>>(spec.energy.enabled,
+                                                   spec.small_mass.enabled ? spec.small_mass.mass_fraction : 0.0);
+    if (spec.small_mass.enabled)
+      add(std::make_unique<SmallMassProbe<Dim>>(spec.small_mass, scales, *grid_scan_));
+    if (spec.energy.enabled) energy_ = add(std::make_unique<EnergyProbe<Dim>>(spec.energy, sim, *grid_scan_));
     if (spec.f_condition.enabled) add(std::make_unique<FConditionProbe<Dim>>(spec.f_condition, *scan_));
     if (spec.grid_crossing.enabled)
       add(std::make_unique<GridCrossingProbe<Dim>>(spec.grid_crossing, sim, *scan_));
@@ -81,6 +86,11 @@ class ProbeSet final : public StageObserver<Dim> {
       scan_->update(sim);
       scan_seconds_ += watch.seconds();
     }
+    if (stage == StepPoint::after_grid_update && grid_scan_) {
+      const Stopwatch watch;
+      grid_scan_->update(sim);
+      grid_scan_seconds_ += watch.seconds();
+    }
     for (std::size_t k = 0; k < probes_.size(); ++k)
       if (probes_[k]->watches(stage)) {
         const Stopwatch watch;
@@ -95,10 +105,11 @@ class ProbeSet final : public StageObserver<Dim> {
     }
   }
 
-  // The wall seconds each took in this run so far: the shared particle scan ("particle_scan"), each
-  // probe by its name, the kick detector ("kick_detector").
+  // The wall seconds each took in this run so far: the shared particle scan ("particle_scan") and grid
+  // scan ("grid_scan", when a probe reads it), each probe by its name, the kick detector ("kick_detector").
   std::map<std::string, double> seconds_by_probe() const {
     std::map<std::string, double> seconds = {{"particle_scan", scan_seconds_}};
+    if (grid_scan_) seconds["grid_scan"] = grid_scan_seconds_;
     for (std::size_t k = 0; k < probes_.size(); ++k) seconds[probes_[k]->name()] = seconds_[k];
     if (detector_) seconds["kick_detector"] = detector_seconds_;
     return seconds;
@@ -160,6 +171,7 @@ class ProbeSet final : public StageObserver<Dim> {
   }
 
   std::unique_ptr<ParticleScan<Dim>> scan_;
+  std::unique_ptr<GridScan<Dim>> grid_scan_;  // when the energy or the small-mass probe is on
   std::vector<std::unique_ptr<Probe<Dim>>> owned_;  // the scene's
   std::vector<Probe<Dim>*> probes_;                 // the scene's, then the attached ones, in run order
   std::unique_ptr<KickDetector<Dim>> detector_;
@@ -167,7 +179,7 @@ class ProbeSet final : public StageObserver<Dim> {
   EventLog log_;
   std::size_t step_first_event_ = 0;
   std::vector<double> seconds_;  // probes_[k]'s wall seconds
-  double scan_seconds_ = 0.0, detector_seconds_ = 0.0;
+  double scan_seconds_ = 0.0, grid_scan_seconds_ = 0.0, detector_seconds_ = 0.0;
 };
 
 }  // namespace ks

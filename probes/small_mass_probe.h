@@ -6,6 +6,7 @@
 // solver.small_mass_fraction). Event: that acceleration passes `acceleration_g` g.
 #include <limits>
 
+#include "probes/grid_scan.h"
 #include "probes/probe.h"
 
 namespace ks {
@@ -13,7 +14,10 @@ namespace ks {
 template <int Dim>
 class SmallMassProbe final : public Probe<Dim> {
  public:
-  SmallMassProbe(const ProbesSpec::SmallMass& spec, const SceneScales& scales) : spec_(spec), g_(scales.g) {}
+  // `grid` is the probe set's pass over the nodes (looking for nodes below spec.mass_fraction), updated at
+  // after_grid_update before this probe looks.
+  SmallMassProbe(const ProbesSpec::SmallMass& spec, const SceneScales& scales, const GridScan<Dim>& grid)
+      : spec_(spec), grid_(grid), g_(scales.g) {}
 
   const char* name() const override { return "small_mass"; }
   bool watches(StepPoint stage) const override { return stage == StepPoint::after_grid_update; }
@@ -28,38 +32,8 @@ class SmallMassProbe final : public Probe<Dim> {
 
   void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
     const Grid<Dim>& grid = sim.grid();
-    const double full = sim.full_cell_mass(), limit = spec_.mass_fraction * full;
-    const double applied_from = sim.min_acceleration_mass();
-    // Rows of nodes (in parallel on a large grid), combined in row order (the first node wins a tie).
-    const PhysicalRows<Dim> rows(sim.active_nodes(), grid.cells);
-    rows_.assign(rows.count, Row{});
-#pragma omp parallel for schedule(static) if (rows.worth_threads())
-    for (int r = 0; r < rows.count; ++r) {
-      Row& row = rows_[r];
-      const double* const mass = grid.mass.data();
-      for_each_physical_x_run(rows.row(r), grid, [&](int first, const IVec<Dim>& node, int count) {
-        for (int k = 0; k < count; ++k) {
-          const double m = mass[first + k];
-          if (!(m > 0.0 && m < limit)) continue;  // most nodes: full or empty
-          const double f = grid.force[first + k].norm();
-          if (f == 0.0) continue;
-          ++row.count;
-          row.min_mass = std::min(row.min_mass, m);
-          const double a = m >= applied_from ? f / m : 0.0;
-          if (a > row.max_acceleration) {
-            row.max_acceleration = a, row.worst = node, row.worst_mass = m;
-            row.worst[0] += k;
-          }
-        }
-      });
-    }
-    Row all;
-    for (const Row& row : rows_) {
-      all.count += row.count;
-      all.min_mass = std::min(all.min_mass, row.min_mass);
-      if (row.max_acceleration > all.max_acceleration)
-        all.max_acceleration = row.max_acceleration, all.worst = row.worst, all.worst_mass = row.worst_mass;
-    }
+    const double full = sim.full_cell_mass();
+    const typename GridScan<Dim>::LightNodes& all = grid_.totals().light;
     count_ = all.count;
     min_fraction_ = all.count > 0 ? all.min_mass / full : std::numeric_limits<double>::quiet_NaN();
     max_acceleration_ = all.max_acceleration;
@@ -92,14 +66,8 @@ class SmallMassProbe final : public Probe<Dim> {
   }
 
  private:
-  struct Row {
-    int count = 0;
-    double min_mass = std::numeric_limits<double>::infinity(), max_acceleration = 0.0, worst_mass = 0.0;
-    IVec<Dim> worst = IVec<Dim>::Zero();
-  };
-
   ProbesSpec::SmallMass spec_;
-  std::vector<Row> rows_;
+  const GridScan<Dim>& grid_;
   double g_;
   Alarm alarm_;
   int count_ = 0;

@@ -199,15 +199,18 @@ TEST_CASE("the small-mass probe finds the light nodes that carry force", "[probe
   ks::Simulation<2> sim(scene);
   ks::ProbesSpec::SmallMass spec;
   spec.acceleration_g = 1e300;  // values only
-  ks::SmallMassProbe<2> probe(spec, ks::scene_scales(scene));
+  ks::GridScan<2> nodes(false, spec.mass_fraction);
+  ks::SmallMassProbe<2> probe(spec, ks::scene_scales(scene), nodes);
   struct Watch final : ks::StageObserver<2> {
+    ks::GridScan<2>& nodes;
     ks::SmallMassProbe<2>& probe;
     ks::EventLog log;
     int expected_count = 0;
     double expected_min = 0.0, expected_max = 0.0;
-    explicit Watch(ks::SmallMassProbe<2>& p) : probe(p) {}
+    Watch(ks::GridScan<2>& n, ks::SmallMassProbe<2>& p) : nodes(n), probe(p) {}
     void at_point(ks::StepPoint stage, const ks::Simulation<2>& sim) override {
       if (stage != ks::StepPoint::after_grid_update) return;
+      nodes.update(sim);
       probe.observe(stage, sim, log);
       // Every physical node of the grid, not only the active box.
       const ks::Grid<2>& grid = sim.grid();
@@ -224,7 +227,7 @@ TEST_CASE("the small-mass probe finds the light nodes that carry force", "[probe
           }
         }
     }
-  } watch(probe);
+  } watch(nodes, probe);
   sim.set_observer(&watch, {});
   int seen = 0;
   for (int s = 0; s < 300; ++s) {
@@ -281,12 +284,14 @@ TEST_CASE("the energy probe splits the budget residual: the transfers' loss, PIC
         ks::load_scene(case_path("dam_break"), {std::string("solver.transfer=") + transfer});
     ks::Simulation<2> sim(scene);
     ks::ProbesSpec::Energy spec;
-    ks::EnergyProbe<2> probe(spec, sim);
+    ks::GridScan<2> nodes(true, 0.0);
+    ks::EnergyProbe<2> probe(spec, sim, nodes);
     struct Watch final : ks::StageObserver<2> {
+      ks::GridScan<2>& nodes;
       ks::EnergyProbe<2>& probe;
       ks::EventLog log;
       double particle_kinetic = 0.0, grid_kinetic = 0.0, updated_grid_kinetic = 0.0;
-      explicit Watch(ks::EnergyProbe<2>& p) : probe(p) {}
+      Watch(ks::GridScan<2>& n, ks::EnergyProbe<2>& p) : nodes(n), probe(p) {}
       // Over the physical nodes; a wall node holds its mirror image too, so half of it is the domain's.
       static double kinetic(const ks::Grid<2>& grid, const std::vector<ks::Vec<2>>& v) {
         double k = 0.0;
@@ -305,10 +310,11 @@ TEST_CASE("the energy probe splits the budget residual: the transfers' loss, PIC
           particle_kinetic = sim.measures().kinetic_energy;
           grid_kinetic = kinetic(sim.grid(), sim.grid().velocity);
           updated_grid_kinetic = kinetic(sim.grid(), sim.grid().velocity_new);
+          nodes.update(sim);
         }
         if (probe.watches(stage)) probe.observe(stage, sim, log);
       }
-    } watch(probe);
+    } watch(nodes, probe);
     sim.set_observer(&watch, {});
     const double initial = sim.measures().total_energy();
     double transfers = 0.0;
