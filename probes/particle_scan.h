@@ -202,14 +202,12 @@ class ParticleScan {
     return count;
   }
 
+  // The linear index of the cell holding x (cell_of's cell).
   static int linear_cell(const Vec<Dim>& x, const Grid<Dim>& grid) {
+    const double inv_h = 1.0 / grid.h;
     int linear = 0, stride = 1;
-    for (int d = 0; d < Dim; ++d) {
-      double xc = x[d] / grid.h;
-      if (!(xc > 0.0)) xc = 0.0;
-      if (!(xc < grid.cells[d])) xc = grid.cells[d];
-      linear += std::min(fast_floor(xc), grid.cells[d] - 1) * stride, stride *= grid.cells[d];
-    }
+    for (int d = 0; d < Dim; ++d)
+      linear += cell_coordinate(x[d], inv_h, grid.cells[d]) * stride, stride *= grid.cells[d];
     return linear;
   }
 
@@ -420,20 +418,13 @@ class ParticleScan {
   static int cells_of(const Pass& pass, int begin, int n, ChunkScratch& s) {
     const double* __restrict x = pass.position[begin].data();
     int* __restrict last = pass.last_cell + begin;
-    double top[Dim];
-    for (int d = 0; d < Dim; ++d) top[d] = pass.cells[d] - 0.5;
     const double inv_h = pass.inv_h;
     int changed = 0;
 #pragma omp simd reduction(+ : changed)
     for (int k = 0; k < n; ++k) {
       int linear = 0, stride = 1;
-      for (int d = 0; d < Dim; ++d) {
-        // Kept in range (and NaN mapped into it): a blown-up particle must not overflow the conversion.
-        double xc = x[k * Dim + d] * inv_h;
-        xc = xc > 0.0 ? xc : 0.0;
-        xc = xc < top[d] ? xc : top[d];
-        linear += static_cast<int>(xc) * stride, stride *= pass.cells[d];  // xc >= 0: truncation is floor
-      }
+      for (int d = 0; d < Dim; ++d)
+        linear += cell_coordinate(x[k * Dim + d], inv_h, pass.cells[d]) * stride, stride *= pass.cells[d];
       const bool move = last[k] != linear;
       s.cell[k] = linear, s.moved[k] = move, changed += move;
       last[k] = linear;

@@ -179,14 +179,22 @@ struct PhysicalRows {
   }
 };
 
+// The cell of coordinate x along an axis of `cells` cells: floor(x / h) held in [0, cells - 1] (a NaN and
+// -inf to 0, +inf to cells - 1), as x (1 / h) truncated, branch-free (the particle scan's loop vectorises
+// it). Every probe places a particle in its cell by it.
+inline int cell_coordinate(double x, double inv_h, int cells) {
+  double xc = x * inv_h;
+  xc = xc > 0.0 ? xc : 0.0;
+  const double top = cells - 0.5;
+  xc = xc < top ? xc : top;
+  return static_cast<int>(xc);  // xc >= 0: truncation is floor
+}
+
 // The cell holding x, clamped into the grid.
 template <int Dim>
 IVec<Dim> cell_of(const Vec<Dim>& x, const Grid<Dim>& grid) {
   IVec<Dim> cell;
-  for (int d = 0; d < Dim; ++d) {
-    const double c = std::floor(x[d] / grid.h);
-    cell[d] = std::isfinite(c) ? static_cast<int>(std::clamp(c, 0.0, grid.cells[d] - 1.0)) : 0;
-  }
+  for (int d = 0; d < Dim; ++d) cell[d] = cell_coordinate(x[d], 1.0 / grid.h, grid.cells[d]);
   return cell;
 }
 

@@ -193,6 +193,24 @@ TEST_CASE("the particle scan follows the engine's re-sorts and measures accelera
   CHECK(sim.resorts() >= 13);
 }
 
+TEST_CASE("the particle scan and the events place a particle on a cell edge in one cell", "[probes]") {
+  ks_test::SingleThread one;
+  const ks::Scene scene = ks::load_scene(case_path("dam_break"));
+  ks::Simulation<2> sim(scene);
+  // Coordinates just below a cell edge where x / h and x (1 / h) round to either side of it (h = 1 cm).
+  const double edges[] = {0.049999999999999996, 0.09999999999999999, 0.39999999999999997};
+  ks::Particles<2> particles = sim.particles();
+  for (int k = 0; k < 3; ++k) particles.position[k] = ks::Vec<2>(edges[k], edges[2 - k]);
+  sim.restore(particles, sim.clock(), 0.0, 0);
+  ks::ParticleScan<2> scan(sim, {.quiet_window = 50});
+  scan.update(sim);  // the same state: no particle changed cell
+  CHECK(scan.moves.empty());
+  for (int k = 0; k < 3; ++k) {
+    const ks::IVec<2> cell = ks::cell_of<2>(sim.particles().position[k], sim.grid());
+    CHECK(scan.previous_cell[k] == cell[0] + cell[1] * sim.grid().cells[0]);
+  }
+}
+
 TEST_CASE("the small-mass probe finds the light nodes that carry force", "[probes]") {
   ks_test::SingleThread one;
   const ks::Scene scene = ks::load_scene(case_path("dam_break"));
