@@ -176,14 +176,16 @@ class CaseRun {
   // The probes' memory from the checkpoint. Memory this kickscope's probes do not keep for this scene (an
   // entry missing or of another type, an array of another length) is refused naming the checkpoint.
   void load_probes() {
+    const auto misfit = [&](const std::exception& error) {
+      return CheckpointError(fmt::format("{}: the probes' memory is not what they keep ({})",
+                                         options_.resume_from.string(), error.what()));
+    };
     try {
       probes_->load(start_.checkpoint->observers, sim_, events_->kept());
     } catch (const nlohmann::json::exception& error) {
-      throw CheckpointError(fmt::format("{}: the probes' memory is not what they keep ({})",
-                                        options_.resume_from.string(), error.what()));
+      throw misfit(error);
     } catch (const std::invalid_argument& error) {
-      throw CheckpointError(fmt::format("{}: the probes' memory is not what they keep ({})",
-                                        options_.resume_from.string(), error.what()));
+      throw misfit(error);
     }
   }
 
