@@ -157,8 +157,8 @@ void for_each_physical_x_run(const NodeRange<Dim>& range, const Grid<Dim>& grid,
 // order (the same value for any thread count).
 template <int Dim>
 struct PhysicalRows {
-  // Below this many nodes a pass is a few microseconds: less than waking a second thread for it.
-  static constexpr long kNodesWorthThreads = 1 << 15;
+  // Below this many nodes a pass costs less than handing part of it to the other threads.
+  static constexpr long kNodesWorthThreads = 1 << 11;
 
   NodeRange<Dim> range;
   int first = 0, count = 0;
