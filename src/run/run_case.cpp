@@ -47,9 +47,10 @@ const std::vector<std::string> kSeriesColumns = {"step",
                                                  "max_J",
                                                  "max_speed"};
 
-// The implicit integrator's: the flow's CFL number dt max |v| / h and how the step's pressure solve went.
-const std::vector<std::string> kImplicitColumns = {"cfl_flow", "pressure_iterations", "pressure_residual",
-                                                   "pressure_divergence"};
+// The implicit integrator's: the flow's CFL number dt max |v| / h, the gravity waves' dt sqrt(|g| D) / h and
+// how the step's pressure solve went.
+const std::vector<std::string> kImplicitColumns = {"cfl_flow", "cfl_gravity_wave", "pressure_iterations",
+                                                   "pressure_residual", "pressure_divergence"};
 
 // A frame's fields, copied at its step for the background writer.
 template <int Dim>
@@ -230,8 +231,8 @@ class CaseRun {
             m.max_speed};
     if (const PressureFields<Dim>* pressure = sim_.model().pressure_fields.get()) {
       const PressureSolveStatus& solve = pressure->status;
-      row_.insert(row_.end(), {sim_.model().flow_cfl, static_cast<double>(solve.iterations), solve.residual,
-                               solve.divergence});
+      row_.insert(row_.end(), {sim_.model().flow_cfl, sim_.model().gravity_wave_cfl,
+                               static_cast<double>(solve.iterations), solve.residual, solve.divergence});
     }
     if (probes_) probes_->append_values(row_);
     const Stopwatch hash_watch;

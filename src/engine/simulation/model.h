@@ -48,6 +48,7 @@ struct Model {
   bool cut_for_end_time = false;  // dt was cut to land on the end time
   double effective_cfl = 0.0;     // dt times the tangent signal speed over h (the acoustic CFL number)
   double flow_cfl = 0.0;          // dt max |v| / h
+  double gravity_wave_cfl = 0.0;  // dt sqrt(|g| D) / h, D the highest particle's height (measures.max_height)
   StateMeasures measures;         // of the state the step starts from, until the measures stage
   // The state hash's block digests, taken by the measures stage every `state_digest_interval` steps
   // (0: never); `state_digested` while they are those of the particles as they are.

@@ -30,6 +30,9 @@ struct StateMeasures {
   double max_speed = 0.0;                   // m/s
   double max_signal_speed_tangent = 0.0;    // max (sqrt(K_t / rho) + |v|)
   double max_signal_speed_initial_K = 0.0;  // max (sqrt(K / rho) + |v|), the old rule (only when it sets dt)
+  // The highest particle's height above the domain's lowest point along gravity, m (0 without gravity):
+  // the water's depth D of the implicit integrator's gravity-wave limit (stages/time_step.h).
+  double max_height = 0.0;
   // The first particle (lowest index) that makes the state unusable (non-finite, outside the domain) or,
   // when none does, the first inverted one (J <= 0); empty reason when none.
   std::string blow_up_reason;
@@ -81,6 +84,11 @@ class MeasurePass {
     const bool has_L = !particles.velocity_gradient.empty();
     const bool viscous = has_L && in.viscosity > 0.0;
     const bool bulk_viscous = has_L && in.bulk_alpha_h > 0.0;
+    // The height along -g of x above the domain's lowest corner: up . x plus the origin's height above
+    // that corner, sum_d max(0, -up_d L_d).
+    const double g = gravity.norm();
+    const Vec<Dim> up = g > 0.0 ? Vec<Dim>(-gravity / g) : Vec<Dim>::Zero();
+    const double origin_height = (-up).cwiseProduct(domain_size).cwiseMax(0.0).sum();
     shares_->run(1, [&](std::ptrdiff_t chunk_index, std::ptrdiff_t) {
       const int c = static_cast<int>(chunk_index);
       Partial s;  // a local: the stress stores could alias partials_[c] and keep every sum in memory
@@ -102,6 +110,7 @@ class MeasurePass {
         s.min_J = std::min(s.min_J, J);
         s.max_J = std::max(s.max_J, J);
         s.max_speed = std::max(s.max_speed, speed);
+        s.max_height = std::max(s.max_height, up.dot(x) + origin_height);
         // J <= 0 ends the run, but the state is still measured (and its stress formed) as it is.
         const auto eos_point = eos.evaluate(J);
         const double mu_b = bulk_viscous ? bulk_viscosity_coefficient(in.bulk_alpha_h, in.rho0, J,
@@ -143,6 +152,7 @@ class MeasurePass {
       out.min_J = std::min(out.min_J, s.min_J);
       out.max_J = std::max(out.max_J, s.max_J);
       out.max_speed = std::max(out.max_speed, s.max_speed);
+      out.max_height = std::max(out.max_height, s.max_height);
       out.max_signal_speed_tangent = std::max(out.max_signal_speed_tangent, s.max_tangent);
       out.max_signal_speed_initial_K = std::max(out.max_signal_speed_initial_K, s.max_initial);
       if (s.bad >= 0 && !out.state_unusable) {
@@ -162,7 +172,7 @@ class MeasurePass {
   struct Partial {
     double kinetic = 0, gravitational = 0, stored = 0, dissipation = 0;
     double min_J = std::numeric_limits<double>::infinity(), max_J = -std::numeric_limits<double>::infinity();
-    double max_speed = 0, max_tangent = 0, max_initial = 0;
+    double max_speed = 0, max_tangent = 0, max_initial = 0, max_height = 0;
     int bad = -1, inverted = -1;
     const char* reason = "";
   };
