@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <fmt/format.h>
 #include <string>
 #include <vector>
 
@@ -56,18 +57,16 @@ namespace {
 // 0.4 m across, under the implicit integrator (h = 1 cm, CFL 0.2, dt_max 1e-3 s).
 ks::Scene deep_layer(double gx, double gy, double depth) {
   const bool sideways = gx != 0.0;
-  const std::string size = sideways ? "[2.0, 0.4]" : "[0.4, 2.0]";
-  const std::string top =
-      sideways ? "[" + std::to_string(depth) + ", 0.4]" : "[0.4, " + std::to_string(depth) + "]";
-  const std::string text = R"({"domain": {"size": )" + size + R"(, "cell_size": 0.01},
-    "gravity": [)" + std::to_string(gx) +
-                           ", " + std::to_string(gy) + R"(],
-    "materials": {"water": {"density": 1000.0, "eos": "tait", "K": 2.2e9, "viscosity": 0.5}},
-    "bodies": [{"material": "water", "min": [0.0, 0.0], "max": )" +
-                           top + R"(, "particles_per_cell": 2}],
-    "solver": {"integrator": "implicit_pressure", "cfl": 0.2, "dt_max": 1e-3},
+  const std::string text = fmt::format(
+      R"({{"domain": {{"size": {}, "cell_size": 0.01}},
+    "gravity": [{}, {}],
+    "materials": {{"water": {{"density": 1000.0, "eos": "tait", "K": 2.2e9, "viscosity": 0.5}}}},
+    "bodies": [{{"material": "water", "min": [0.0, 0.0], "max": {}, "particles_per_cell": 2}}],
+    "solver": {{"integrator": "implicit_pressure", "cfl": 0.2, "dt_max": 1e-3}},
     "end_time": 0.01,
-    "output": {"frame_interval": 0.0}})";
+    "output": {{"frame_interval": 0.0}}}})",
+      sideways ? "[2.0, 0.4]" : "[0.4, 2.0]", gx, gy,
+      sideways ? fmt::format("[{}, 0.4]", depth) : fmt::format("[0.4, {}]", depth));
   return ks::parse_scene(nlohmann::json::parse(text), {}, "deep_layer");
 }
 
