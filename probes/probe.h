@@ -124,61 +124,6 @@ nlohmann::json index_json(const IVec<Dim>& index) {
 
 namespace ks {
 
-// Calls f(node index) for every physical node (no ghosts) of `range`, x fastest.
-template <int Dim, class F>
-void for_each_physical_node(const NodeRange<Dim>& range, const IVec<Dim>& cells, F&& f) {
-  IVec<Dim> lo, hi;
-  for (int d = 0; d < Dim; ++d) lo[d] = std::max(range.lo[d], 0), hi[d] = std::min(range.hi[d], cells[d]);
-  if ((hi.array() < lo.array()).any()) return;
-  IVec<Dim> node = lo;
-  while (true) {
-    f(node);
-    int d = 0;
-    while (d < Dim && ++node[d] > hi[d]) node[d] = lo[d], ++d;
-    if (d == Dim) return;
-  }
-}
-
-// Calls f(i, node, count) for every run of physical nodes of `range` along x (no ghosts): the run starts at
-// node `node` (linear index i of `grid`) and holds `count` nodes, i .. i + count - 1; the runs come in the
-// order of for_each_physical_node, so a sum over them adds the nodes in its order.
-template <int Dim, class F>
-void for_each_physical_x_run(const NodeRange<Dim>& range, const Grid<Dim>& grid, F&& f) {
-  NodeRange<Dim> rows = range;
-  rows.lo[0] = std::max(range.lo[0], 0);
-  rows.hi[0] = rows.lo[0];
-  const int count = std::min(range.hi[0], grid.cells[0]) - rows.lo[0] + 1;
-  if (count <= 0) return;
-  for_each_physical_node(rows, grid.cells, [&](const IVec<Dim>& node) { f(grid.index(node), node, count); });
-}
-
-// The physical rows of `range` (slabs across the last axis, ghosts left out): how many, and row r as a
-// range of its own, for probes that reduce over the nodes row by row in parallel and combine the rows in
-// order (the same value for any thread count).
-template <int Dim>
-struct PhysicalRows {
-  // Below this many nodes a pass costs less than handing part of it to the other threads.
-  static constexpr long kNodesWorthThreads = 1 << 11;
-
-  NodeRange<Dim> range;
-  int first = 0, count = 0;
-  long nodes = 0;  // in all the rows
-  PhysicalRows(const NodeRange<Dim>& active, const IVec<Dim>& cells) : range(active) {
-    first = std::max(active.lo[Dim - 1], 0);
-    count = std::max(0, std::min(active.hi[Dim - 1], cells[Dim - 1]) - first + 1);
-    nodes = count;
-    for (int d = 0; d < Dim - 1; ++d)
-      nodes *= std::max(0, std::min(active.hi[d], cells[d]) - std::max(active.lo[d], 0) + 1);
-  }
-  // Whether the rows are worth sharing among the threads (the result is the same either way).
-  bool worth_threads() const { return nodes >= kNodesWorthThreads; }
-  NodeRange<Dim> row(int r) const {
-    NodeRange<Dim> slab = range;
-    slab.lo[Dim - 1] = slab.hi[Dim - 1] = first + r;
-    return slab;
-  }
-};
-
 // The cell of coordinate x along an axis of `cells` cells: floor(x / h) held in [0, cells - 1] (a NaN and
 // -inf to 0, +inf to cells - 1), as x (1 / h) truncated, branch-free (the particle scan's loop vectorises
 // it). Every probe places a particle in its cell by it.

@@ -257,6 +257,24 @@ class ParticleBins {
     });
   }
 
+  // How many node tiles particles touched this step.
+  std::size_t active_node_tile_count() const { return active_node_tiles_.size(); }
+  // Calls f(k, lo, hi) for every node tile touched this step, in parallel as for_each_active_node: k is the
+  // tile's place among them in increasing tile order (the same for any thread count), [lo, hi) its nodes,
+  // ghosts included, clipped to the grid's.
+  template <class F>
+  void for_each_active_node_tile(const Grid<Dim>& grid, F&& f) const {
+    Shares shares(node_bounds_);
+#pragma omp parallel
+    shares.run(active_node_tiles_.size(), [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+      for (std::ptrdiff_t i = begin; i < end; ++i) {
+        IVec<Dim> lo, hi;
+        tile_nodes(grid, i, lo, hi);
+        f(i, lo, hi);
+      }
+    });
+  }
+
   // The same from inside a parallel region, by every thread of its team: each visits the node tiles of the
   // shares it owns and takes none of its partners', so the team needs no shared state and no barrier
   // (work for a region that does something else too).
@@ -268,19 +286,20 @@ class ParticleBins {
   }
 
  private:
-  template <class F>
-  void for_tile_nodes(const Grid<Dim>& grid, std::ptrdiff_t i, F& f) const {
-    IVec<Dim> tile;
+  // The node range [lo, hi) of active node tile i, clipped to the grid (ghosts included).
+  void tile_nodes(const Grid<Dim>& grid, std::ptrdiff_t i, IVec<Dim>& lo, IVec<Dim>& hi) const {
     int rest = active_node_tiles_[i];
     for (int d = 0; d < Dim; ++d) {
-      tile[d] = rest % node_tiles_[d];
+      const int tile = rest % node_tiles_[d];
       rest /= node_tiles_[d];
+      lo[d] = std::max(tile * tile_cells - tile_cells, -Grid<Dim>::ghost_layers);
+      hi[d] = std::min(tile * tile_cells, grid.cells[d] + Grid<Dim>::ghost_layers + 1);
     }
-    IVec<Dim> lo, hi;  // physical node range [lo, hi) of the tile, clipped to the grid
-    for (int d = 0; d < Dim; ++d) {
-      lo[d] = std::max(tile[d] * tile_cells - tile_cells, -Grid<Dim>::ghost_layers);
-      hi[d] = std::min(tile[d] * tile_cells, grid.cells[d] + Grid<Dim>::ghost_layers + 1);
-    }
+  }
+  template <class F>
+  void for_tile_nodes(const Grid<Dim>& grid, std::ptrdiff_t i, F& f) const {
+    IVec<Dim> lo, hi;
+    tile_nodes(grid, i, lo, hi);
     if constexpr (Dim == 2) {
       for (int y = lo[1]; y < hi[1]; ++y) {
         const int row = grid.index(IVec<2>(lo[0], y));

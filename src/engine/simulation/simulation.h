@@ -71,6 +71,15 @@ class Simulation {
   const AnyKernel& kernel() const { return model_.kernel; }
   // The node box that particles touched this step (valid from after_p2g to after_g2p).
   const NodeRange<Dim>& active_nodes() const { return model_.bins.active_range(); }
+  // The node tiles particles touched this step (valid from after_p2g to after_g2p; the nodes outside them
+  // hold no mass): how many, and f(k, lo, hi) for each, in a parallel region of its own, each tile by the
+  // thread whose share of the step's work holds it (engine/executor/particle_bins.h): k its place among
+  // them (the same for any thread count), [lo, hi) its nodes, ghosts included.
+  std::size_t touched_node_tiles() const { return model_.bins.active_node_tile_count(); }
+  template <class F>
+  void for_each_touched_node_tile(F&& f) const {
+    model_.bins.for_each_active_node_tile(model_.grid, f);
+  }
   // rho0 h^d: the mass of a cell full of the fluid at rest.
   double full_cell_mass() const { return model_.full_cell_mass(); }
   // Nodes lighter than this get no acceleration (solver.small_mass_fraction of a full cell).
