@@ -97,23 +97,30 @@ TEST_CASE("the state hash sees every byte of every array and the clock, whatever
   CHECK(changed([](P p, C) { p.affine.assign(p.size(), ks::Mat<2>::Zero()); }));
 }
 
-TEST_CASE("hash_bytes is the library's xxHash3 on every length and alignment, whichever loop the CPU takes",
+TEST_CASE("every xxHash3 loop the CPU can run is the library's on every length and alignment",
           "[determinism]") {
-  // The state hash's blocks go through an AVX2 loop where the CPU has one (state/xxh3_avx2.cpp); the
-  // recorded hashes are the library's. Lengths across xxHash3's short, medium and long paths and its
-  // stripe and block boundaries (64 and 1024 bytes), starts off every alignment.
+  // The state hash's blocks go through an AVX-512 or AVX2 loop where the CPU has one (state/xxh3_avx512.cpp,
+  // state/xxh3_avx2.cpp); the recorded hashes are the library's. Lengths across xxHash3's short, medium
+  // and long paths and its stripe and block boundaries (64 and 1024 bytes), starts off every alignment.
   std::vector<unsigned char> bytes(20000);
   std::uint64_t state = 0x9e3779b97f4a7c15ull;
   for (unsigned char& b : bytes) {
     state = state * 6364136223846793005ull + 1442695040888963407ull;
     b = static_cast<unsigned char>(state >> 56);
   }
-  std::size_t mismatches = 0;
-  for (std::size_t offset = 0; offset < 8; ++offset)
-    for (std::size_t length = 0; length + offset <= bytes.size(); length += (length < 2100 ? 1 : 997))
-      if (ks::hash_bytes(bytes.data() + offset, length) != XXH3_64bits(bytes.data() + offset, length))
-        ++mismatches;
-  CHECK(mismatches == 0);
+  const std::vector<ks::Xxh3Loop> loops = ks::xxh3_loops();
+  CHECK(std::string(loops.back().name) == "library");
+  for (const ks::Xxh3Loop& loop : loops) {
+    std::size_t mismatches = 0;
+    for (std::size_t offset = 0; offset < 8; ++offset)
+      for (std::size_t length = 0; length + offset <= bytes.size(); length += (length < 2100 ? 1 : 997)) {
+        const std::uint64_t expected = XXH3_64bits(bytes.data() + offset, length);
+        mismatches += loop.function(bytes.data() + offset, length) != expected;
+        if (&loop == &loops.front()) mismatches += ks::hash_bytes(bytes.data() + offset, length) != expected;
+      }
+    INFO(loop.name);
+    CHECK(mismatches == 0);
+  }
 }
 
 TEST_CASE("the dam break is bit-identical at every step on 1 and 2 threads, and from run to run",

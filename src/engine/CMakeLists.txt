@@ -16,9 +16,13 @@ target_link_libraries(kickscope_engine
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt OpenMP::OpenMP_CXX PkgConfig::XXHASH
          $<BUILD_INTERFACE:kickscope_warnings>)
 target_compile_definitions(kickscope_engine PUBLIC KICKSCOPE_VERSION="${PROJECT_VERSION}")
-# xxHash3's AVX2 loop for the state hash, in a file of its own, called only where the CPU has AVX2.
+# xxHash3's AVX2 and AVX-512 loops for the state hash, each in a file of its own, called only where the
+# CPU has the instructions.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-  target_sources(kickscope_engine PRIVATE state/xxh3_avx2.cpp)
+  target_sources(kickscope_engine PRIVATE state/xxh3_avx2.cpp state/xxh3_avx512.cpp)
   set_source_files_properties(state/xxh3_avx2.cpp PROPERTIES COMPILE_OPTIONS -mavx2)
-  target_compile_definitions(kickscope_engine PRIVATE KICKSCOPE_XXH3_AVX2)
+  # GCC 12 warns of its own avx512fintrin.h: the self-initialised _mm512_undefined_* values (GCC bug 105593).
+  set_source_files_properties(state/xxh3_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-Wno-uninitialized;-Wno-maybe-uninitialized")
+  target_compile_definitions(kickscope_engine PRIVATE KICKSCOPE_XXH3_X86)
 endif()

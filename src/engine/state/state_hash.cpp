@@ -7,30 +7,32 @@
 
 namespace ks {
 
-#ifdef KICKSCOPE_XXH3_AVX2
+#ifdef KICKSCOPE_XXH3_X86
 namespace detail {
 std::uint64_t xxh3_64bits_avx2(const void* data, std::size_t bytes);
+std::uint64_t xxh3_64bits_avx512(const void* data, std::size_t bytes);
 }
 #endif
 
 namespace {
 
-using Xxh3_64bits = std::uint64_t (*)(const void*, std::size_t);
-
 std::uint64_t xxh3_64bits_library(const void* data, std::size_t bytes) {
   return XXH3_64bits(data, bytes);
 }
 
-// The library is built for the baseline instruction set (SSE2); the AVX2 loop digests a block about
-// three times as fast. Chosen once, by what the CPU has: the value is the same either way.
-Xxh3_64bits fastest_xxh3_64bits() {
-#ifdef KICKSCOPE_XXH3_AVX2
-  if (__builtin_cpu_supports("avx2")) return detail::xxh3_64bits_avx2;
-#endif
-  return xxh3_64bits_library;
-}
-
 }  // namespace
+
+// The library is built for the baseline instruction set (SSE2); the AVX2 loop digests a block about
+// three times as fast, the AVX-512 one faster still. The value is the same on every loop.
+std::vector<Xxh3Loop> xxh3_loops() {
+  std::vector<Xxh3Loop> loops;
+#ifdef KICKSCOPE_XXH3_X86
+  if (__builtin_cpu_supports("avx512f")) loops.push_back({"avx512", detail::xxh3_64bits_avx512});
+  if (__builtin_cpu_supports("avx2")) loops.push_back({"avx2", detail::xxh3_64bits_avx2});
+#endif
+  loops.push_back({"library", xxh3_64bits_library});
+  return loops;
+}
 
 StateHasher::StateHasher() : state_(XXH3_createState()) {
   if (state_ == nullptr) throw std::bad_alloc();
@@ -50,7 +52,7 @@ std::uint64_t StateHasher::digest() const {
 }
 
 std::uint64_t hash_bytes(const void* data, std::size_t bytes) {
-  static const Xxh3_64bits xxh3_64bits = fastest_xxh3_64bits();
+  static const Xxh3Loop::Function xxh3_64bits = xxh3_loops().front().function;
   return xxh3_64bits(data, bytes);
 }
 

@@ -29,8 +29,17 @@ class StateHasher {
   void* state_;  // XXH3_state_t, kept out of this header
 };
 
-// xxHash3 (64 bits) of one run of bytes.
+// xxHash3 (64 bits) of one run of bytes, by the fastest of xxh3_loops().
 std::uint64_t hash_bytes(const void* data, std::size_t bytes);
+
+// The xxHash3 loops this build can run on this CPU, fastest first (the library's last); each gives the
+// library's value.
+struct Xxh3Loop {
+  using Function = std::uint64_t (*)(const void*, std::size_t);
+  const char* name;
+  Function function;
+};
+std::vector<Xxh3Loop> xxh3_loops();
 
 inline constexpr std::size_t hash_block_particles = 512;
 
