@@ -22,8 +22,8 @@ std::uint64_t xxh3_64bits_library(const void* data, std::size_t bytes) {
 
 }  // namespace
 
-// The library is built for the baseline instruction set (SSE2); the AVX2 loop digests a block about
-// three times as fast, the AVX-512 one faster still. The value is the same on every loop.
+// The library is built for the baseline instruction set (SSE2); the AVX-512 and AVX2 loops digest a block
+// faster where the CPU has them. The value is the same on every loop.
 std::vector<Xxh3Loop> xxh3_loops() {
   std::vector<Xxh3Loop> loops;
 #ifdef KICKSCOPE_XXH3_X86
