@@ -25,7 +25,8 @@ class GridScan {
   struct LightNodes {
     int count = 0;
     double min_mass = std::numeric_limits<double>::infinity(), max_acceleration = 0.0, worst_mass = 0.0;
-    IVec<Dim> worst = IVec<Dim>::Zero();  // the node of max_acceleration (the first in tile order, a tile row by row)
+    // The node of max_acceleration: the first, the tiles in order and each tile's nodes row by row.
+    IVec<Dim> worst = IVec<Dim>::Zero();
     void merge(const LightNodes& other) {
       count += other.count;
       min_mass = std::min(min_mass, other.min_mass);
@@ -65,7 +66,8 @@ class GridScan {
       const Vec<Dim>* const force = grid.force.data();
       // The tile's physical nodes [lo, hi], line by line along x.
       IVec<Dim> lo, hi;
-      for (int d = 0; d < Dim; ++d) lo[d] = std::max(tile_lo[d], 0), hi[d] = std::min(tile_hi[d] - 1, grid.cells[d]);
+      for (int d = 0; d < Dim; ++d)
+        lo[d] = std::max(tile_lo[d], 0), hi[d] = std::min(tile_hi[d] - 1, grid.cells[d]);
       if ((hi.array() < lo.array()).any()) return;
       // The sums carried in registers (through a reference, every add would be a store and a load).
       double energy = 0.0, updated_energy = 0.0;
