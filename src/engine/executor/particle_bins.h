@@ -248,31 +248,7 @@ class ParticleBins {
   // Calls f(linear node index) for every node of the node tiles touched this step, in parallel.
   template <class F>
   void for_each_active_node(const Grid<Dim>& grid, F&& f) const {
-    // A node costs a few nanoseconds: each thread claims its whole share at once (a thread that has not
-    // started when its partner is done loses it to the partner).
-    Shares shares(node_bounds_);
-#pragma omp parallel
-    shares.run(active_node_tiles_.size(), [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
-      for (std::ptrdiff_t i = begin; i < end; ++i) for_tile_nodes(grid, i, f);
-    });
-  }
-
-  // How many node tiles particles touched this step.
-  std::size_t active_node_tile_count() const { return active_node_tiles_.size(); }
-  // Calls f(k, lo, hi) for every node tile touched this step, in parallel as for_each_active_node: k is the
-  // tile's place among them in increasing tile order (the same for any thread count), [lo, hi) its nodes,
-  // ghosts included, clipped to the grid's.
-  template <class F>
-  void for_each_active_node_tile(const Grid<Dim>& grid, F&& f) const {
-    Shares shares(node_bounds_);
-#pragma omp parallel
-    shares.run(active_node_tiles_.size(), [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
-      for (std::ptrdiff_t i = begin; i < end; ++i) {
-        IVec<Dim> lo, hi;
-        tile_nodes(grid, i, lo, hi);
-        f(i, lo, hi);
-      }
-    });
+    for_each_active_tile([&](std::ptrdiff_t i) { for_tile_nodes(grid, i, f); });
   }
 
   // The same from inside a parallel region, by every thread of its team: each visits the node tiles of the
@@ -285,7 +261,32 @@ class ParticleBins {
       for (std::ptrdiff_t i = node_bounds_[s]; i < node_bounds_[s + 1]; ++i) for_tile_nodes(grid, i, f);
   }
 
+  // How many node tiles particles touched this step.
+  std::size_t active_node_tile_count() const { return active_node_tiles_.size(); }
+  // Calls f(k, lo, hi) for every node tile touched this step, in parallel as for_each_active_node: k is the
+  // tile's place among them in increasing tile order (the same for any thread count), [lo, hi) its nodes,
+  // ghosts included, clipped to the grid's.
+  template <class F>
+  void for_each_active_node_tile(const Grid<Dim>& grid, F&& f) const {
+    for_each_active_tile([&](std::ptrdiff_t i) {
+      IVec<Dim> lo, hi;
+      tile_nodes(grid, i, lo, hi);
+      f(i, lo, hi);
+    });
+  }
+
  private:
+  // Calls g(i) for every active node tile i, in a parallel region of its own. A node costs a few
+  // nanoseconds: each thread claims its whole share at once (a thread that has not started when its
+  // partner is done loses it to the partner).
+  template <class G>
+  void for_each_active_tile(G&& g) const {
+    Shares shares(node_bounds_);
+#pragma omp parallel
+    shares.run(active_node_tiles_.size(), [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+      for (std::ptrdiff_t i = begin; i < end; ++i) g(i);
+    });
+  }
   // The node range [lo, hi) of active node tile i, clipped to the grid (ghosts included).
   void tile_nodes(const Grid<Dim>& grid, std::ptrdiff_t i, IVec<Dim>& lo, IVec<Dim>& hi) const {
     int rest = active_node_tiles_[i];
