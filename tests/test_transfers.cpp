@@ -882,3 +882,19 @@ TEMPLATE_LIST_TEST_CASE(
   check_mls_force_on_affine_stress<2>(kernel);
   check_mls_force_on_affine_stress<3>(kernel);
 }
+
+TEST_CASE("Grid::for_each_physical_node visits the physical nodes once each, in increasing order, no ghost",
+          "[transfers]") {
+  auto check = [](const auto& grid) {
+    std::vector<int> visited;
+    grid.for_each_physical_node([&](int i) { visited.push_back(i); });
+    std::vector<int> expected;
+    for_each_grid_node(grid, [&](int index, const auto& node) {
+      if (grid.is_physical(node)) expected.push_back(index);
+    });
+    CHECK(visited == expected);
+    CHECK(visited.size() == static_cast<std::size_t>((grid.cells.array() + 1).prod()));
+  };
+  check(ks::Grid<2>(h, ks::IVec<2>(5, 3)));
+  check(ks::Grid<3>(h, ks::IVec<3>(4, 2, 3)));
+}

@@ -93,13 +93,12 @@ class PressureNoise {
     fold_into_domain(grid, nodal_volume_);
     const double cell_volume = std::pow(grid.h, Dim);
     double claimed = 0.0, overfilled = 0.0;
-    for (std::size_t i = 0; i < nodal_volume_.size(); ++i) {
-      // The ghosts' share is folded onto their mirror nodes.
-      if (!grid.is_physical(grid.node_of(static_cast<int>(i)))) continue;
+    // The ghosts' share is folded onto their mirror nodes.
+    grid.for_each_physical_node([&](int i) {
       const double volume = nodal_volume_[i];
       claimed += volume;
       overfilled += volume * std::max(volume / cell_volume - 1.0, 0.0);
-    }
+    });
     smoothed_.resize(particles.size());
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
 #pragma omp parallel for schedule(static)

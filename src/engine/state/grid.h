@@ -53,6 +53,18 @@ struct Grid {
   }
   // Linear index of a physical node index (ghosts are -ghost_layers.. and cells+1..).
   int index(const IVec<Dim>& node) const { return ((node.array() + ghost_layers) * stride.array()).sum(); }
+  // Calls f(i) with the linear index of every physical node, in increasing order (x runs, row by row).
+  template <class F>
+  void for_each_physical_node(F&& f) const {
+    IVec<Dim> node = IVec<Dim>::Zero();
+    for (;;) {
+      const int row = index(node);
+      for (int i = 0; i <= cells[0]; ++i) f(row + i);
+      int d = 1;
+      while (d < Dim && ++node[d] > cells[d]) node[d++] = 0;
+      if (d == Dim) return;
+    }
+  }
   // The physical node index of a linear index: the inverse of index().
   IVec<Dim> node_of(int linear) const {
     IVec<Dim> node;
