@@ -185,11 +185,16 @@ class ParticleScan {
                        : 0.0;
   }
 
-  // Particles within line_tolerance h of a grid line (a census, not a per-step count).
+  // Particles within line_tolerance h of a grid line (a census, not a per-step count), by the threads'
+  // shares of the particles.
   int count_near_grid_lines(const Simulation<Dim>& sim) const {
     const double inv_h = 1.0 / sim.grid().h, tolerance = limits_.line_tolerance;
+    const std::vector<Vec<Dim>>& position = sim.particles().position;
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(position.size());
     int count = 0;
-    for (const Vec<Dim>& x : sim.particles().position) {
+#pragma omp parallel for schedule(static) reduction(+ : count)
+    for (std::ptrdiff_t p = 0; p < n; ++p) {
+      const Vec<Dim>& x = position[p];
       bool near = false;
       for (int d = 0; d < Dim; ++d) {
         const double xc = x[d] * inv_h;
