@@ -45,23 +45,28 @@ double regular_time_step(const Model<Dim>& model) {
   return dt;
 }
 
-// The step the next one takes. No step much shorter than the others: a sliver of a last step would divide
-// the transfer's own O(1) velocity change by a tiny dt, and the probes would read it as a huge acceleration
-// (a false kick at the end time). When less than two steps remain, the last two share what is left.
-template <int Dim>
-double time_step_for_next(const Model<Dim>& model) {
-  const double dt = regular_time_step(model);
-  const double remaining = model.end_time - model.clock.time;
+// The regular step `dt` cut to land on the end time, `remaining` away. No step much shorter than the
+// others: a sliver of a last step would divide the transfer's own O(1) velocity change by a tiny dt, and the
+// probes would read it as a huge acceleration (a false kick at the end time). When less than two steps
+// remain, the last two share what is left.
+inline double step_landing_on_end_time(double dt, double remaining) {
   if (remaining <= dt) return remaining;
   return remaining < 2.0 * dt ? 0.5 * remaining : dt;
+}
+
+// The step the next one takes.
+template <int Dim>
+double time_step_for_next(const Model<Dim>& model) {
+  return step_landing_on_end_time(regular_time_step(model), model.end_time - model.clock.time);
 }
 
 // Stage: sets the step's dt, whether it was cut for the end time, its effective CFL number (dt times the
 // true, tangent-modulus signal speed over h, whatever rule chose dt), the flow's and the gravity waves'.
 template <int Dim>
 void time_step(Model<Dim>& model) {
-  model.dt = time_step_for_next(model);
-  model.cut_for_end_time = model.dt != regular_time_step(model);
+  const double regular = regular_time_step(model);
+  model.dt = step_landing_on_end_time(regular, model.end_time - model.clock.time);
+  model.cut_for_end_time = model.dt != regular;
   model.effective_cfl = model.dt * model.measures.max_signal_speed_tangent / model.grid.h;
   model.flow_cfl = model.dt * model.measures.max_speed / model.grid.h;
   model.gravity_wave_cfl = model.dt * gravity_wave_speed(model) / model.grid.h;
