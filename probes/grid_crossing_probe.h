@@ -3,8 +3,11 @@
 // step (in all, and in the busiest region of region_cells^d cells), particles lying within
 // line_tolerance h of a grid line (where a linear kernel's gradient jumps), and cells that hold a single
 // particle (where the P2G sum has no neighbour to average with); the last two, and the regions'
-// populations, are a census every `census_interval` steps, held between. Event: in some region holding at
-// least four particles, more than `burst_fraction` of them changed cell in one step.
+// populations, are a census every `census_interval` steps, held between. The cells' and regions'
+// populations are kept up to date from the scan's moves (a particle leaves one cell and enters another),
+// so a census copies them; they are counted afresh from the scan's cells only when the probe starts or
+// is restored. Event: in some region holding at least four particles, more than `burst_fraction` of them
+// changed cell in one step.
 #include <stdexcept>
 
 #include "probes/particle_scan.h"
@@ -37,7 +40,8 @@ class GridCrossingProbe final : public Probe<Dim> {
     }
     region_particles_.assign(regions_.prod(), 0);
     region_changes_.assign(regions_.prod(), 0);
-    cell_particles_.assign(cell_count, 0);
+    region_population_.assign(regions_.prod(), 0);
+    cell_population_.assign(cell_count, 0);
   }
 
   const char* name() const override { return "grid_crossing"; }
@@ -53,6 +57,7 @@ class GridCrossingProbe final : public Probe<Dim> {
   }
 
   void observe(StepPoint stage, const Simulation<Dim>& sim, EventLog& log) override {
+    follow_moves();
     if (sim.clock().step % census_interval == 0 || !census_taken_) take_census(sim);
     std::fill(region_changes_.begin(), region_changes_.end(), 0);
     for (const auto& move : scan_.moves) ++region_changes_[region_of_cell_[move.cell]];
@@ -97,31 +102,53 @@ class GridCrossingProbe final : public Probe<Dim> {
                                               region_particles.size(), region_particles_.size()));
     region_particles_ = std::move(region_particles);
     alarm_.load(memory.at(5));
+    populations_counted_ = false;  // the scan's cells are restored too: counted afresh at the next step
   }
 
  private:
+  // The cells' and regions' populations and the single-particle cells of the scan's cells after this
+  // step's update: this step's moves applied to the last step's, or counted afresh.
+  void follow_moves() {
+    if (!populations_counted_) {
+      std::fill(cell_population_.begin(), cell_population_.end(), 0);
+      std::fill(region_population_.begin(), region_population_.end(), 0);
+      single_population_ = 0;
+      for (const int c : scan_.previous_cell) enter(c);
+      populations_counted_ = true;
+      return;
+    }
+    for (const auto& move : scan_.moves) leave(move.from), enter(move.cell);
+  }
+  // A count going 0 -> 1 makes a single-particle cell, 1 -> 2 unmakes one (and the reverse on leaving).
+  void enter(int cell) {
+    ++region_population_[region_of_cell_[cell]];
+    const int count = ++cell_population_[cell];
+    single_population_ += count == 1 ? 1 : (count == 2 ? -1 : 0);
+  }
+  void leave(int cell) {
+    --region_population_[region_of_cell_[cell]];
+    const int count = --cell_population_[cell];
+    single_population_ += count == 1 ? 1 : (count == 0 ? -1 : 0);
+  }
+
   // Where the particles are now (the scan's cells after this step's update).
   void take_census(const Simulation<Dim>& sim) {
     census_taken_ = true;
     near_line_ = scan_.count_near_grid_lines(sim);
-    std::fill(region_particles_.begin(), region_particles_.end(), 0);
-    single_cells_ = 0;
-    const std::vector<int>& cell = scan_.previous_cell;
-    for (const int c : cell) {
-      ++region_particles_[region_of_cell_[c]];
-      // Counts 1 -> single, 2 -> no longer: the tally is right once every particle is in.
-      const int count = ++cell_particles_[c];
-      single_cells_ += count == 1 ? 1 : (count == 2 ? -1 : 0);
-    }
-    for (const int c : cell) cell_particles_[c] = 0;
+    region_particles_ = region_population_;
+    single_cells_ = single_population_;
   }
 
   ProbesSpec::GridCrossing spec_;
   const ParticleScan<Dim>& scan_;
   IVec<Dim> regions_;
-  std::vector<int> region_of_cell_, region_particles_, region_changes_, cell_particles_;
-  int busiest_changes_ = 0, single_cells_ = 0, near_line_ = 0;
+  std::vector<int> region_of_cell_, region_particles_, region_changes_;
+  int busiest_changes_ = 0, single_cells_ = 0, near_line_ = 0;  // the census's, held between
   bool census_taken_ = false;
+  // The populations now, kept up to date step by step.
+  std::vector<int> cell_population_, region_population_;
+  int single_population_ = 0;
+  bool populations_counted_ = false;
   Alarm alarm_;
 };
 

@@ -76,6 +76,7 @@ class ParticleScan {
   struct Move {
     std::uint32_t particle;  // array index this step
     int cell;                // the cell it moved into
+    int from;                // the cell it left
   };
 
   ParticleScan(const Simulation<Dim>& sim, const ScanLimits& limits) : limits_(limits) {
@@ -340,7 +341,7 @@ class ParticleScan {
                            std::sqrt(s.recent_before[k])});
     if (changed > 0)
       for (int k = 0; k < n; ++k)
-        if (s.moved[k]) moved.push_back({static_cast<std::uint32_t>(begin + k), s.cell[k]});
+        if (s.moved[k]) moved.push_back({static_cast<std::uint32_t>(begin + k), s.cell[k], s.from[k]});
     ScanExtreme stiffest;
     if (pass.grad_v || pass.deformation)
       for (int p = begin; p < end; ++p) update_deformation(pass, p, stiffest);
@@ -354,6 +355,7 @@ class ParticleScan {
     double speed2[kChunk];         // |v^{n+1}|^2
     float recent_before[kChunk];   // the recent mean square speed before this step's blend
     int cell[kChunk];              // the linear cell
+    int from[kChunk];              // the previous linear cell
     unsigned char moved[kChunk];   // the cell differs from the previous one
   };
 
@@ -431,7 +433,7 @@ class ParticleScan {
       for (int d = 0; d < Dim; ++d)
         linear += cell_coordinate(x[k * Dim + d], inv_h, pass.cells[d]) * stride, stride *= pass.cells[d];
       const bool move = last[k] != linear;
-      s.cell[k] = linear, s.moved[k] = move, changed += move;
+      s.cell[k] = linear, s.from[k] = last[k], s.moved[k] = move, changed += move;
       last[k] = linear;
     }
     return changed;

@@ -211,6 +211,83 @@ TEST_CASE("the particle scan and the events place a particle on a cell edge in o
   }
 }
 
+TEST_CASE("the grid-crossing probe's census counts what the positions say, and after a restore too",
+          "[probes]") {
+  ks_test::SingleThread one;
+  const ks::Scene scene = ks::load_scene(case_path("dam_break"));
+  ks::Simulation<2> sim(scene);
+  ks::ProbesSpec::GridCrossing spec;
+  spec.region_cells = 4;
+  spec.burst_fraction = 0.05;  // low enough that bursts are reported
+  const ks::ScanLimits limits{.line_tolerance = 0.05};
+  ks::ParticleScan<2> scan(sim, limits);
+  ks::GridCrossingProbe<2> probe(spec, sim, scan);
+  ks::EventLog log;
+  const ks::Grid<2>& grid = sim.grid();
+  const int regions_x = (grid.cells[0] + spec.region_cells - 1) / spec.region_cells;
+  auto region_of = [&](int cell) {
+    return (cell % grid.cells[0]) / spec.region_cells + (cell / grid.cells[0]) / spec.region_cells * regions_x;
+  };
+  // The census of the positions as they are, counted directly.
+  struct Census {
+    int near_line = 0, single_cells = 0;
+    std::vector<int> regions;
+  };
+  auto count = [&] {
+    Census c;
+    std::vector<int> cells(grid.cells.prod(), 0);
+    c.regions.assign(regions_x * ((grid.cells[1] + spec.region_cells - 1) / spec.region_cells), 0);
+    for (const ks::Vec<2>& x : sim.particles().position) {
+      const int cell = ks::ParticleScan<2>::linear_cell(x, grid);
+      ++cells[cell], ++c.regions[region_of(cell)];
+      bool near = false;
+      for (int d = 0; d < 2; ++d) {
+        const double offset = x[d] / grid.h - std::floor(x[d] / grid.h);
+        near |= offset < limits.line_tolerance || offset > 1.0 - limits.line_tolerance;
+      }
+      c.near_line += near;
+    }
+    for (const int n : cells) c.single_cells += n == 1;
+    return c;
+  };
+  auto observe = [&](ks::ParticleScan<2>& s, ks::GridCrossingProbe<2>& p, ks::EventLog& events) {
+    s.update(sim);
+    p.observe(ks::StepPoint::end_of_step, sim, events);
+    std::vector<double> row;
+    p.append_values(row);
+    return row;  // changed_cell, busiest_region_changes, near_grid_line, single_particle_cells
+  };
+  Census census;
+  std::size_t bursts = 0;
+  for (int step = 0; step < 300; ++step) {
+    sim.step();
+    const std::vector<double> row = observe(scan, probe, log);
+    if (sim.clock().step % ks::GridCrossingProbe<2>::census_interval == 0 || step == 0) census = count();
+    CHECK(row[0] == scan.totals.changed_cell);
+    CHECK(row[2] == census.near_line);
+    CHECK(row[3] == census.single_cells);
+    for (; bursts < log.size(); ++bursts) {
+      const ks::Event& e = log.events()[bursts];
+      const int lo_x = e.where["cells"]["min"][0], lo_y = e.where["cells"]["min"][1];
+      CHECK(e.details["particles"].get<int>() == census.regions[region_of(lo_x + lo_y * grid.cells[0])]);
+    }
+  }
+  CHECK(bursts > 0);
+  CHECK(sim.resorts() > 0);
+  // A probe and scan restored from the memory of this step report what the running ones do.
+  ks::ObserverMemory memory;
+  scan.save(memory);
+  ks::ParticleScan<2> restored_scan(sim, limits);
+  restored_scan.load(memory, sim);
+  ks::GridCrossingProbe<2> restored(spec, sim, restored_scan);
+  restored.load(probe.save());
+  ks::EventLog restored_log;
+  for (int step = 0; step < 25; ++step) {
+    sim.step();
+    CHECK(observe(restored_scan, restored, restored_log) == observe(scan, probe, log));
+  }
+}
+
 TEST_CASE("the small-mass probe finds the light nodes that carry force", "[probes]") {
   ks_test::SingleThread one;
   const ks::Scene scene = ks::load_scene(case_path("dam_break"));
