@@ -5,6 +5,7 @@
 #include <chrono>
 #include <future>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -25,15 +26,42 @@ TEST_CASE("a failed task's error reaches the run loop once, and the tasks after 
           "[background_writer]") {
   std::atomic<int> ran = 0;
   BackgroundWriter writer(4);
+  // The failing task throws only once the task after it is queued: otherwise the third post() could
+  // already see the failure and report it itself (the next test pins that path).
+  std::promise<void> third_posted;
+  std::shared_future<void> queued = third_posted.get_future().share();
   writer.post([&] { ++ran; });
-  writer.post([] { throw std::runtime_error("disk full"); });
+  writer.post([queued] {
+    queued.wait();
+    throw std::runtime_error("disk full");
+  });
   writer.post([&] { ++ran; });
+  third_posted.set_value();
   CHECK_THROWS_WITH(writer.drain(), "disk full");
   CHECK(ran == 1);
   CHECK_NOTHROW(writer.check());  // reported already: the run's cleanup goes on quietly
   CHECK_NOTHROW(writer.post([&] { ++ran; }));
   CHECK_NOTHROW(writer.drain());
   CHECK(ran == 1);
+}
+
+TEST_CASE("a post() after a task failed reports the error once, and queues nothing", "[background_writer]") {
+  std::atomic<int> ran = 0;
+  BackgroundWriter writer(2);
+  writer.post([] { throw std::runtime_error("disk full"); });
+  // drain() would report the error itself; wait for the failure through the same lock post() takes.
+  bool reported = false;
+  for (int attempt = 0; attempt < 1000 && !reported; ++attempt) {
+    try {
+      writer.post([&] { ++ran; });  // queued behind the failing task, or refused once it failed
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    } catch (const std::runtime_error& error) {
+      reported = std::string(error.what()) == "disk full";
+    }
+  }
+  CHECK(reported);
+  CHECK_NOTHROW(writer.drain());
+  CHECK(ran == 0);
 }
 
 TEST_CASE("check() reports a failure without waiting for the tasks", "[background_writer]") {
