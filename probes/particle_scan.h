@@ -22,6 +22,7 @@
 
 #include "engine/core/fast_floor.h"
 #include "engine/executor/gather.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/scene/scene.h"
 #include "engine/simulation/simulation.h"
 #include "probes/condition_number.h"
@@ -117,10 +118,12 @@ class ParticleScan {
     chunk_candidates_.resize(chunks);
     chunk_moves_.resize(chunks);
     const Pass pass = pass_over(sim, history_step(step));
-#pragma omp parallel for schedule(static)
-    for (int c = 0; c < chunks; ++c)
-      scan_chunk(pass, c * kChunk, std::min(n, (c + 1) * kChunk), partials_[c], chunk_candidates_[c],
-                 chunk_moves_[c]);
+    parallel_region([&] {
+#pragma omp for schedule(static)
+      for (int c = 0; c < chunks; ++c)
+        scan_chunk(pass, c * kChunk, std::min(n, (c + 1) * kChunk), partials_[c], chunk_candidates_[c],
+                   chunk_moves_[c]);
+    });
     combine_chunks(sim, chunks);
     if (step % limits_.quiet_window == 0) settle_window();
     // The engine's measures bound these: count only when some particle is out of line (rarely).
@@ -193,18 +196,20 @@ class ParticleScan {
     const std::vector<Vec<Dim>>& position = sim.particles().position;
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(position.size());
     int count = 0;
-#pragma omp parallel for schedule(static) reduction(+ : count)
-    for (std::ptrdiff_t p = 0; p < n; ++p) {
-      const Vec<Dim>& x = position[p];
-      bool near = false;
-      for (int d = 0; d < Dim; ++d) {
-        const double xc = x[d] * inv_h;
-        if (!(std::abs(xc) < 1e9)) continue;  // a blown-up particle is on no line (and fast_floor's range)
-        const double offset = xc - fast_floor(xc);
-        near |= offset < tolerance || offset > 1.0 - tolerance;
+    parallel_region([&] {
+#pragma omp for schedule(static) reduction(+ : count)
+      for (std::ptrdiff_t p = 0; p < n; ++p) {
+        const Vec<Dim>& x = position[p];
+        bool near = false;
+        for (int d = 0; d < Dim; ++d) {
+          const double xc = x[d] * inv_h;
+          if (!(std::abs(xc) < 1e9)) continue;  // a blown-up particle is on no line (and fast_floor's range)
+          const double offset = xc - fast_floor(xc);
+          near |= offset < tolerance || offset > 1.0 - tolerance;
+        }
+        count += near;
       }
-      count += near;
-    }
+    });
     return count;
   }
 

@@ -2,8 +2,9 @@
 // from a partner as the cores' distance says, the cross-core round trip is measured, the bins' sort and
 // partition stay right as the particles move between builds (and their node passes visit each touched node
 // once), the coloured tiles reach each node in colour order with no barrier between colours, the team
-// barrier holds, the partition follows the threads' pace, and the walls' fold and mirror of several fields
-// in one pass give the bits of one field at a time, by the bins' line owners the bits of the whole range.
+// barrier holds, the partition follows the threads' pace, the walls' fold and mirror of several fields
+// in one pass give the bits of one field at a time, by the bins' line owners the bits of the whole range,
+// and a one-thread region is no region.
 #include <omp.h>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 
 #include "engine/boundary/symmetry_planes.h"
 #include "engine/executor/cross_core.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/executor/particle_bins.h"
 #include "engine/executor/share_pace.h"
 #include "engine/executor/shares.h"
@@ -420,5 +422,54 @@ TEST_CASE(
     // Lines whose wall nodes no particle touched are left alone.
     CHECK(whole.velocity[far_ghost] == ks::Vec<2>(-0.5, 0.5));
     CHECK(by_owner.velocity[far_ghost] == ks::Vec<2>::Zero());
+  }
+}
+
+TEST_CASE("A parallel region of one thread runs on the calling thread; a wider one and a nested one are opened",
+          "[shares]") {
+  constexpr int n = 1000;
+  // f's view of its team, and the items its worksharing loop reached (each must be reached once).
+  auto run = [](int& level, int& team, std::vector<int>& reached) {
+    reached.assign(n, 0);
+    ks::parallel_region([&] {
+#pragma omp single
+      level = omp_get_level(), team = omp_get_num_threads();  // a region of one counts as a level
+#pragma omp for schedule(static)
+      for (int k = 0; k < n; ++k) ++reached[k];
+    });
+  };
+  int level = -1, team = 0;
+  std::vector<int> reached;
+  {
+    const Threads one(1);
+    run(level, team, reached);
+    CHECK(level == 0);  // no region: libgomp's end-of-region wake-up is not paid
+    CHECK(team == 1);
+    CHECK(std::count(reached.begin(), reached.end(), 1) == n);
+  }
+  {
+    const Threads two(2);
+    run(level, team, reached);
+    CHECK(level == 1);
+    CHECK(team == 2);
+    CHECK(std::count(reached.begin(), reached.end(), 1) == n);
+  }
+  {
+    const Threads one(1);
+    // Inside an active region of two a region of one is still opened, so the loop's items are the inner
+    // team's and each outer thread reaches all of them.
+    std::vector<int> outer_reached(2 * n, 0);
+    std::atomic<int> inner_teams_of_one = 0;
+#pragma omp parallel num_threads(2)
+    {
+      const int outer = omp_get_thread_num();
+      ks::parallel_region([&] {
+        inner_teams_of_one += omp_get_num_threads() == 1;
+#pragma omp for schedule(static)
+        for (int k = 0; k < n; ++k) ++outer_reached[outer * n + k];
+      });
+    }
+    CHECK(inner_teams_of_one == 2);
+    CHECK(std::count(outer_reached.begin(), outer_reached.end(), 1) == 2 * n);
   }
 }

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "engine/core/fast_floor.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/state/particles.h"
 
 namespace ks {
@@ -55,26 +56,29 @@ std::vector<double> column_weight_pressure(const Particles<Dim>& particles, doub
   auto height = [&](std::size_t p) { return particles.position[p][Dim - 1]; };
   std::vector<double> pressure(n, 0.0);
   // Columns are independent: each writes only its own particles' pressures.
-#pragma omp parallel for schedule(dynamic, 4)
-  for (std::ptrdiff_t c = 0; c < static_cast<std::ptrdiff_t>(columns); ++c) {
-    const auto first = members.begin() + start[c], last = members.begin() + start[c + 1];
-    std::stable_sort(first, last, [&](std::size_t a, std::size_t b) { return height(a) > height(b); });
-    const std::size_t count = static_cast<std::size_t>(last - first);
-    // weight_above[k]: the weight of the column's first k particles, all at least as high as the k-th.
-    std::vector<double> weight_above(count + 1, 0.0);
-    for (std::size_t k = 0; k < count; ++k)
-      weight_above[k + 1] = weight_above[k] + particles.mass[first[k]] * vertical_load[first[k]];
-    std::size_t top = 0, bottom = 0;  // the window of members within half a layer of y_p
-    for (std::size_t k = 0; k < count; ++k) {
-      const double y = height(first[k]);
-      while (height(first[top]) >= y + 0.5 * layer) ++top;
-      while (bottom < count && height(first[bottom]) > y - 0.5 * layer) ++bottom;
-      double weight = weight_above[top];
-      for (std::size_t q = top; q < bottom; ++q)
-        weight += particles.mass[first[q]] * vertical_load[first[q]] * (0.5 + (height(first[q]) - y) / layer);
-      pressure[first[k]] = weight / area;
+  parallel_region([&] {
+#pragma omp for schedule(dynamic, 4)
+    for (std::ptrdiff_t c = 0; c < static_cast<std::ptrdiff_t>(columns); ++c) {
+      const auto first = members.begin() + start[c], last = members.begin() + start[c + 1];
+      std::stable_sort(first, last, [&](std::size_t a, std::size_t b) { return height(a) > height(b); });
+      const std::size_t count = static_cast<std::size_t>(last - first);
+      // weight_above[k]: the weight of the column's first k particles, all at least as high as the k-th.
+      std::vector<double> weight_above(count + 1, 0.0);
+      for (std::size_t k = 0; k < count; ++k)
+        weight_above[k + 1] = weight_above[k] + particles.mass[first[k]] * vertical_load[first[k]];
+      std::size_t top = 0, bottom = 0;  // the window of members within half a layer of y_p
+      for (std::size_t k = 0; k < count; ++k) {
+        const double y = height(first[k]);
+        while (height(first[top]) >= y + 0.5 * layer) ++top;
+        while (bottom < count && height(first[bottom]) > y - 0.5 * layer) ++bottom;
+        double weight = weight_above[top];
+        for (std::size_t q = top; q < bottom; ++q)
+          weight +=
+              particles.mass[first[q]] * vertical_load[first[q]] * (0.5 + (height(first[q]) - y) / layer);
+        pressure[first[k]] = weight / area;
+      }
     }
-  }
+  });
   return pressure;
 }
 

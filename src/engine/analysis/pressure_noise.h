@@ -26,6 +26,7 @@
 #include "engine/analysis/hydrostatic.h"
 #include "engine/analysis/scene_scales.h"
 #include "engine/boundary/symmetry_planes.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/kernels/quadratic_bspline.h"
 #include "engine/kernels/stencil.h"
 #include "engine/simulation/simulation.h"
@@ -101,17 +102,19 @@ class PressureNoise {
     });
     smoothed_.resize(particles.size());
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t p = 0; p < n; ++p) {
-      const Stencil<Dim, QuadraticBSplineKernel> stencil(kernel, particles.position[p], grid.h, grid.cells);
-      const int base = grid.index(stencil.base);
-      double sum = 0.0, weight = 0.0;
-      stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
-        const int i = base + offset;
-        if (nodal_mass_[i] > 0.0) sum += w * nodal_pressure_[i] / nodal_mass_[i], weight += w;
-      });
-      smoothed_[p] = weight > 0.0 ? sum / weight : pressure_[p];
-    }
+    parallel_region([&] {
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t p = 0; p < n; ++p) {
+        const Stencil<Dim, QuadraticBSplineKernel> stencil(kernel, particles.position[p], grid.h, grid.cells);
+        const int base = grid.index(stencil.base);
+        double sum = 0.0, weight = 0.0;
+        stencil.for_each_node(grid.stride, [&](int offset, double w, const Vec<Dim>&, const Vec<Dim>&) {
+          const int i = base + offset;
+          if (nodal_mass_[i] > 0.0) sum += w * nodal_pressure_[i] / nodal_mass_[i], weight += w;
+        });
+        smoothed_[p] = weight > 0.0 ? sum / weight : pressure_[p];
+      }
+    });
     return claimed > 0.0 ? overfilled / claimed : 0.0;
   }
 

@@ -10,6 +10,7 @@
 // Axes are folded in order, so corner ghosts (images of images) land on the right node.
 #include <omp.h>
 
+#include "engine/executor/parallel_region.h"
 #include "engine/executor/team_barrier.h"
 #include "engine/state/grid.h"
 
@@ -168,8 +169,7 @@ void fold_into_domain_by_team(const Grid<Dim>& grid, const Lines& lines, TeamBar
 template <int Dim, class Lines, class... T>
 void fold_into_domain(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&... fields) {
   TeamBarrier barrier;
-#pragma omp parallel
-  fold_into_domain_by_team(grid, lines, barrier, fields...);
+  parallel_region([&] { fold_into_domain_by_team(grid, lines, barrier, fields...); });
 }
 
 template <int Dim, class T>
@@ -197,8 +197,7 @@ void mirror_into_ghosts_by_team(const Grid<Dim>& grid, const Lines& lines, TeamB
 template <int Dim, class Lines, class... T>
 void mirror_into_ghosts(const Grid<Dim>& grid, const Lines& lines, std::vector<T>&... fields) {
   TeamBarrier barrier;
-#pragma omp parallel
-  mirror_into_ghosts_by_team(grid, lines, barrier, fields...);
+  parallel_region([&] { mirror_into_ghosts_by_team(grid, lines, barrier, fields...); });
 }
 
 template <int Dim, class T>

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "engine/executor/cross_core.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/executor/team_barrier.h"
 #include "engine/schemes/stage_list.h"
 
@@ -88,8 +89,7 @@ class Executor {
   static void run_team(const std::vector<TeamStage<Dim>*>& stages, Model<Dim>& model) {
     for (TeamStage<Dim>* stage : stages) stage->prepare(model);
     TeamBarrier barrier;
-#pragma omp parallel
-    {
+    parallel_region([&] {
       // What the stages since the last barrier touched, the first stage's alone at the start.
       Touches since_barrier = stages.front()->touches();
       for (std::size_t k = 0; k < stages.size(); ++k) {
@@ -104,7 +104,7 @@ class Executor {
         }
         stages[k]->team(model, barrier);
       }
-    }
+    });
     for (TeamStage<Dim>* stage : stages) stage->finish(model);
   }
 

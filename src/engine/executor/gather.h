@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "engine/executor/parallel_region.h"
+
 namespace ks {
 
 // into[k] = from[source[k]], `into` sized already: this thread's static share of k when called inside a
@@ -23,8 +25,7 @@ template <class T>
 void gather(std::vector<T>& array, const std::vector<std::uint32_t>& source, std::vector<T>& scratch) {
   if (array.empty()) return;
   scratch.resize(source.size());
-#pragma omp parallel
-  gather_share(array, source, scratch);
+  parallel_region([&] { gather_share(array, source, scratch); });
   array.swap(scratch);
 }
 

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "engine/core/fast_floor.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/executor/share_pace.h"
 #include "engine/executor/shares.h"
 #include "engine/executor/spin_wait.h"
@@ -65,8 +66,7 @@ class ParticleBins {
     order_.resize(n);
     const double inv_h = 1.0 / grid.h;
     TeamBarrier barrier;
-#pragma omp parallel
-    {
+    parallel_region([&] {
       const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
       // The counts are all zero between builds (each share clears what it used); a new team size starts
       // them afresh.
@@ -143,7 +143,7 @@ class ParticleBins {
         order_[slot++] = static_cast<std::uint32_t>(p);
       }
       std::fill(counts + lo, counts + hi + 1, 0u);
-    }
+    });
     collect_tiles();
   }
 
@@ -186,8 +186,7 @@ class ParticleBins {
   template <class F>
   void for_each_tile_colored(F&& f) const {
     const std::uint32_t pass = begin_colored_pass();
-#pragma omp parallel
-    tiles_colored_by_team(pass, f);
+    parallel_region([&] { tiles_colored_by_team(pass, f); });
   }
 
   // The same in two parts, for a pass that shares its region with others: begin_colored_pass() before
@@ -282,9 +281,10 @@ class ParticleBins {
   template <class G>
   void for_each_active_tile(G&& g) const {
     Shares shares(node_bounds_);
-#pragma omp parallel
-    shares.run(active_node_tiles_.size(), [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
-      for (std::ptrdiff_t i = begin; i < end; ++i) g(i);
+    parallel_region([&] {
+      shares.run(active_node_tiles_.size(), [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+        for (std::ptrdiff_t i = begin; i < end; ++i) g(i);
+      });
     });
   }
   // The node range [lo, hi) of active node tile i, clipped to the grid (ghosts included).

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/core/types.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/executor/shares.h"
 #include "engine/kernels/cubic_bspline.h"
 #include "engine/kernels/gimp.h"
@@ -176,12 +177,13 @@ void for_each_stencil_in_order(const Kernel& kernel, const std::vector<Vec<Dim>>
   constexpr std::ptrdiff_t run = 128;  // particles a claim takes: a few microseconds of a G2P
   const double inv_h = 1.0 / h;
   Shares shares = Shares::of(count, bounds);
-#pragma omp parallel
-  shares.run(run, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
-    const auto particle_of = [](std::ptrdiff_t k) { return k; };
-    StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, position, h, inv_h, cells, particle_of,
-                                                               begin, end);
-    for (std::ptrdiff_t p = begin; p < end; ++p) f(p, stencils[p]);
+  parallel_region([&] {
+    shares.run(run, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+      const auto particle_of = [](std::ptrdiff_t k) { return k; };
+      StencilsAhead<Dim, Kernel, decltype(particle_of)> stencils(kernel, position, h, inv_h, cells,
+                                                                 particle_of, begin, end);
+      for (std::ptrdiff_t p = begin; p < end; ++p) f(p, stencils[p]);
+    });
   });
 }
 

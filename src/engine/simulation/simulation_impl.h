@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "engine/core/errors.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/scene/scene_limits.h"
 #include "engine/schemes/scheme.h"
 #include "engine/simulation/simulation.h"
@@ -237,8 +238,10 @@ void Simulation<Dim>::particle_pressures(std::vector<double>& pressures) const {
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pressures.size());
   std::visit(
       [&](const auto& eos) {
-#pragma omp parallel for schedule(static)
-        for (std::ptrdiff_t p = 0; p < n; ++p) pressures[p] = eos.pressure(particles.J[p]);
+        parallel_region([&] {
+#pragma omp for schedule(static)
+          for (std::ptrdiff_t p = 0; p < n; ++p) pressures[p] = eos.pressure(particles.J[p]);
+        });
       },
       model_.eos);
 }

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "engine/boundary/symmetry_planes.h"
+#include "engine/executor/parallel_region.h"
 #include "engine/executor/particle_bins.h"
 #include "engine/kernels/stencil.h"
 #include "engine/state/grid.h"
@@ -55,9 +56,11 @@ class PackingCorrection {
                const Grid<Dim>& grid) {
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
     volume_per_mass_.resize(n);
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t p = 0; p < n; ++p)
-      volume_per_mass_[p] = particles.J[p] * particles.reference_volume[p] / particles.mass[p];
+    parallel_region([&] {
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t p = 0; p < n; ++p)
+        volume_per_mass_[p] = particles.J[p] * particles.reference_volume[p] / particles.mass[p];
+    });
     p2g_mass_weighted(kernel, particles, volume_per_mass_, bins, grid, overfill_);
     fold_into_domain(grid, bins.active_range(), overfill_);
     const double cell_volume = std::pow(grid.h, Dim);

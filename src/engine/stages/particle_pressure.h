@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/executor/parallel_region.h"
 #include "engine/pressure/cell_stencil.h"
 #include "engine/simulation/model.h"
 
@@ -19,14 +20,16 @@ void particle_pressure(Model<Dim>& model) {
   const PressureFields<Dim>& f = *model.pressure_fields;
   Particles<Dim>& particles = model.particles;
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t p = 0; p < n; ++p) {
-    double pressure = 0.0;
-    CellStencil<Dim>(particles.position[p], f.grid).for_each_cell([&](const IVec<Dim>& c, double w) {
-      pressure += w * f.pressure[f.grid.cell(c)];
-    });
-    particles.pressure[p] = std::max(pressure, 0.0);
-  }
+  parallel_region([&] {
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t p = 0; p < n; ++p) {
+      double pressure = 0.0;
+      CellStencil<Dim>(particles.position[p], f.grid).for_each_cell([&](const IVec<Dim>& c, double w) {
+        pressure += w * f.pressure[f.grid.cell(c)];
+      });
+      particles.pressure[p] = std::max(pressure, 0.0);
+    }
+  });
 }
 
 template <int Dim>
@@ -36,12 +39,14 @@ void J_from_pressure(Model<Dim>& model) {
   const bool track_F = !particles.deformation_gradient.empty();
   std::visit(
       [&](const auto& eos) {
-#pragma omp parallel for schedule(static)
-        for (std::ptrdiff_t p = 0; p < n; ++p) {
-          const double J = eos.J_of_pressure(particles.pressure[p]);
-          if (track_F) particles.deformation_gradient[p] *= std::pow(J / particles.J[p], 1.0 / Dim);
-          particles.J[p] = J;
-        }
+        parallel_region([&] {
+#pragma omp for schedule(static)
+          for (std::ptrdiff_t p = 0; p < n; ++p) {
+            const double J = eos.J_of_pressure(particles.pressure[p]);
+            if (track_F) particles.deformation_gradient[p] *= std::pow(J / particles.J[p], 1.0 / Dim);
+            particles.J[p] = J;
+          }
+        });
       },
       model.eos);
 }

@@ -13,6 +13,7 @@
 
 #include "engine/core/types.h"
 #include "engine/executor/gather.h"
+#include "engine/executor/parallel_region.h"
 
 namespace ks {
 
@@ -51,17 +52,18 @@ struct Particles {
       rounds = std::max(rounds, list.size());
       if (!list.empty()) scratch_for(list).resize(order.size());
     });
-#pragma omp parallel
-    for (std::size_t round = 0; round < rounds; ++round) {
-      for_each_type(arrays, [&](const auto& list) {
-        if (round < list.size()) gather_share(*list[round], order, scratch_for(list));
-      });
+    parallel_region([&] {
+      for (std::size_t round = 0; round < rounds; ++round) {
+        for_each_type(arrays, [&](const auto& list) {
+          if (round < list.size()) gather_share(*list[round], order, scratch_for(list));
+        });
 #pragma omp barrier
 #pragma omp single
-      for_each_type(arrays, [&](const auto& list) {
-        if (round < list.size()) list[round]->swap(scratch_for(list));
-      });
-    }
+        for_each_type(arrays, [&](const auto& list) {
+          if (round < list.size()) list[round]->swap(scratch_for(list));
+        });
+      }
+    });
   }
 
   // Calls f(name, data, bytes) for every allocated state array, in a fixed order (state hash, checkpoints).

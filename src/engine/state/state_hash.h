@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/executor/parallel_region.h"
 #include "engine/state/clock.h"
 #include "engine/state/particles.h"
 
@@ -94,8 +95,10 @@ std::uint64_t hash_state(const Particles<Dim>& particles, const Clock& clock) {
   StateHashTree<Dim> tree;
   tree.prepare(particles);
   // A static split of the blocks: on two threads each hashes about the particles its core holds.
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t b = 0; b < tree.blocks(); ++b) tree.digest_block(b);
+  parallel_region([&] {
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t b = 0; b < tree.blocks(); ++b) tree.digest_block(b);
+  });
   return tree.combine(clock);
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/executor/parallel_region.h"
 #include "engine/executor/shares.h"
 #include "engine/materials/bulk_viscosity.h"
 #include "engine/materials/fluid.h"
@@ -189,8 +190,7 @@ StateMeasures measure_state(const Particles<Dim>& particles, const Eos& eos, con
                             std::span<const std::ptrdiff_t> particle_bounds = {}) {
   MeasurePass<Dim, Eos> pass;
   pass.prepare(particles, particle_bounds, volume_stress);
-#pragma omp parallel
-  pass.by_team(particles, eos, in, gravity, domain_size, volume_stress);
+  parallel_region([&] { pass.by_team(particles, eos, in, gravity, domain_size, volume_stress); });
   return pass.result(particles);
 }
 

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/executor/parallel_region.h"
 #include "engine/executor/particle_bins.h"
 #include "engine/executor/team_barrier.h"
 #include "engine/kernels/stencil.h"
@@ -57,8 +58,7 @@ template <int Dim, class Kernel, class F>
 void for_each_stencil_colored(const Kernel& kernel, const Particles<Dim>& particles,
                               const ParticleBins<Dim>& bins, const Grid<Dim>& grid, F&& f) {
   const std::uint32_t pass = bins.begin_colored_pass();
-#pragma omp parallel
-  for_each_stencil_colored_by_team(kernel, particles, bins, grid, pass, f);
+  parallel_region([&] { for_each_stencil_colored_by_team(kernel, particles, bins, grid, pass, f); });
 }
 
 // P2G of the fields named, by every thread of a parallel region (`pass` as above); with `Apic` the
@@ -146,8 +146,10 @@ template <int Dim, class Kernel, bool Apic, P2GFields Fields, ForceKind Force = 
 void p2g(const Kernel& kernel, const Particles<Dim>& particles, const std::vector<Mat<Dim>>& volume_stress,
          const Vec<Dim>& gravity, const ParticleBins<Dim>& bins, Grid<Dim>& grid) {
   const std::uint32_t pass = bins.begin_colored_pass();
-#pragma omp parallel
-  p2g_by_team<Dim, Kernel, Apic, Fields, Force>(kernel, particles, volume_stress, gravity, bins, grid, pass);
+  parallel_region([&] {
+    p2g_by_team<Dim, Kernel, Apic, Fields, Force>(kernel, particles, volume_stress, gravity, bins, grid,
+                                                  pass);
+  });
 }
 
 // Scatters a mass-weighted particle field (scalars or vectors): s_i = sum_p w_ip m_p q_p (nodal pressure
