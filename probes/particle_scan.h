@@ -519,24 +519,17 @@ class ParticleScan {
     for (std::size_t k = 0; k < ids_.size(); ++k) old_index_[ids_[k]] = static_cast<std::uint32_t>(k);
     source_.resize(new_ids.size());
     for (std::size_t k = 0; k < new_ids.size(); ++k) source_[k] = old_index_[new_ids[k]];
-    reorder(previous_velocity);
-    reorder(recent_speed2);
-    reorder(peak_grad_v);
-    reorder(peak_grad_v_step);
-    reorder(settled_peak_grad_v);
-    reorder(window_peak_);
-    reorder(previous_window_peak_);
-    reorder(peak_condition);
-    reorder(condition);
-    reorder(previous_cell);
+    gather_all(source_, resort_scratch_, previous_velocity, recent_speed2, peak_grad_v, peak_grad_v_step,
+               settled_peak_grad_v, window_peak_, previous_window_peak_, peak_condition, condition,
+               previous_cell);
     ids_ = new_ids;
     resorts_ = resorts;
   }
-  template <class T>
-  void reorder(std::vector<T>& array) {
-    gather(array, source_, std::get<std::vector<T>>(scratch_));
-  }
-  std::tuple<std::vector<Vec<Dim>>, std::vector<float>, std::vector<std::int64_t>, std::vector<int>> scratch_;
+  // A scratch array for each history array, in follow_resort's order.
+  std::tuple<std::vector<Vec<Dim>>, std::vector<float>, std::vector<float>, std::vector<std::int64_t>,
+             std::vector<float>, std::vector<float>, std::vector<float>, std::vector<float>, std::vector<float>,
+             std::vector<int>>
+      resort_scratch_;
 
   ScanLimits limits_;
   std::vector<std::uint32_t> ids_, old_index_, source_;

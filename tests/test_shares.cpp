@@ -4,7 +4,7 @@
 // once), the coloured tiles reach each node in colour order with no barrier between colours, the team
 // barrier holds, the partition follows the threads' pace, the walls' fold and mirror of several fields
 // in one pass give the bits of one field at a time, by the bins' line owners the bits of the whole range,
-// and a one-thread region is no region.
+// a one-thread region is no region, and gather_all reorders several arrays in one region.
 #include <omp.h>
 
 #include <algorithm>
@@ -15,10 +15,12 @@
 #include <numeric>
 #include <random>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "engine/boundary/symmetry_planes.h"
 #include "engine/executor/cross_core.h"
+#include "engine/executor/gather.h"
 #include "engine/executor/parallel_region.h"
 #include "engine/executor/particle_bins.h"
 #include "engine/executor/share_pace.h"
@@ -471,5 +473,29 @@ TEST_CASE("A parallel region of one thread runs on the calling thread; a wider o
     }
     CHECK(inner_teams_of_one == 2);
     CHECK(std::count(outer_reached.begin(), outer_reached.end(), 1) == 2 * n);
+  }
+}
+
+TEST_CASE("gather_all reorders arrays of several types in one region, and leaves an empty one empty",
+          "[shares]") {
+  constexpr std::size_t n = 3001;
+  std::vector<std::uint32_t> source(n);
+  std::iota(source.begin(), source.end(), 0u);
+  std::shuffle(source.begin(), source.end(), std::mt19937(7));
+  for (const int threads : {1, 2}) {
+    const Threads team(threads);
+    std::vector<ks::Vec<2>> vectors(n);
+    std::vector<float> floats(n), none;
+    std::vector<int> ints(n);
+    for (std::size_t k = 0; k < n; ++k)
+      vectors[k] = ks::Vec<2>(k, -double(k)), floats[k] = 0.5f * k, ints[k] = static_cast<int>(k);
+    std::tuple<std::vector<ks::Vec<2>>, std::vector<float>, std::vector<float>, std::vector<int>> scratch;
+    ks::gather_all(source, scratch, vectors, floats, none, ints);
+    CHECK(none.empty());
+    bool all = true;
+    for (std::size_t k = 0; k < n; ++k)
+      all &= vectors[k] == ks::Vec<2>(source[k], -double(source[k])) && floats[k] == 0.5f * source[k] &&
+             ints[k] == static_cast<int>(source[k]);
+    CHECK(all);
   }
 }

@@ -1,10 +1,11 @@
 #pragma once
-// Reordering an array by a gather, new[k] = old[source[k]], in parallel, through a scratch array the caller
+// Reordering arrays by a gather, new[k] = old[source[k]], in parallel, through scratch arrays the caller
 // keeps between calls (a fresh one would be page-faulted in every time). Observers that keep arrays in
 // particle order use it when the particles are re-sorted; the particles' own arrays go all in one parallel
 // region, through gather_share (Particles::permute).
 #include <cstddef>
 #include <cstdint>
+#include <tuple>
 #include <vector>
 
 #include "engine/executor/parallel_region.h"
@@ -21,12 +22,18 @@ void gather_share(const std::vector<T>& from, const std::vector<std::uint32_t>& 
   for (std::ptrdiff_t k = 0; k < n; ++k) into[k] = from[source[k]];
 }
 
-template <class T>
-void gather(std::vector<T>& array, const std::vector<std::uint32_t>& source, std::vector<T>& scratch) {
-  if (array.empty()) return;
-  scratch.resize(source.size());
-  parallel_region([&] { gather_share(array, source, scratch); });
-  array.swap(scratch);
+// Every one of `arrays` reordered, all in one parallel region (a region's fork and join costs more than
+// gathering a small array), each through its own scratch array in `scratch` (the same types in the same
+// order); empty arrays stay empty.
+template <class... T>
+void gather_all(const std::vector<std::uint32_t>& source, std::tuple<std::vector<T>...>& scratch,
+                std::vector<T>&... arrays) {
+  std::apply([&](auto&... into) { ((arrays.empty() ? void() : into.resize(source.size())), ...); }, scratch);
+  parallel_region([&] {
+    std::apply([&](auto&... into) { ((arrays.empty() ? void() : gather_share(arrays, source, into)), ...); },
+               scratch);
+  });
+  std::apply([&](auto&... into) { ((arrays.empty() ? void() : arrays.swap(into)), ...); }, scratch);
 }
 
 }  // namespace ks
