@@ -64,6 +64,15 @@ TEST_CASE("each scheme's stage list reads as the algorithm, with the observers' 
               "boundary_conditions", "[after_grid_update]", "g2p (velocity)", "clear_nodal_momentum",
               "p2g (momentum)", "grid_velocity (remapped)",
               "g2p (position) and deformation update with the remapped v"}));
+  // MLS-MPM's force and velocity gradient named where they act.
+  CHECK(stage_names({"solver.force=mls"}) ==
+        with({"volume_stress", "p2g (mass, momentum, MLS-MPM force)", "[after_p2g]", "grid_update",
+              "boundary_conditions", "[after_grid_update]",
+              "g2p (velocity, position) and deformation update with v^{n+1} (MLS-MPM's gradient)"}));
+  CHECK(stage_names({"solver.force=mls", "solver.scheme=usf"}) ==
+        with({"p2g (mass, momentum)", "grid_velocity (v^n)", "deformation_update with v^n (MLS-MPM's gradient)",
+              "volume_stress", "p2g (MLS-MPM force)", "[after_p2g]", "grid_update", "boundary_conditions",
+              "[after_grid_update]", "g2p (velocity, position)"}));
 }
 
 TEST_CASE("a remedy's stage is in the list only when the solver asks for it, in its place", "[stages]") {

@@ -37,10 +37,11 @@ void add_stress_and_p2g(StageList<Dim>& list, const Model<Dim>& model) {
     list.add(std::make_unique<P2G<Dim, P2GFields{.mass = true, .momentum = true}>>());
     list.serial("nodal_pressure_smoothing", nodal_pressure_smoothing<Dim>);
     list.team("volume_stress", Touches::particles, volume_stress<Dim>);
-    list.add(std::make_unique<P2G<Dim, P2GFields{.force = true}>>());
+    list.add(std::make_unique<P2G<Dim, P2GFields{.force = true}>>(model.solver.force));
   } else {
     list.team("volume_stress", Touches::particles, volume_stress<Dim>);
-    list.add(std::make_unique<P2G<Dim, P2GFields{.mass = true, .momentum = true, .force = true}>>());
+    constexpr P2GFields all{.mass = true, .momentum = true, .force = true};
+    list.add(std::make_unique<P2G<Dim, all>>(model.solver.force));
   }
 }
 

@@ -21,7 +21,7 @@ StageList<Dim> implicit_pressure_stages(const Model<Dim>& model) {
   // The stress without its pressure; gravity at the nodes, where the solve's pressure balances it.
   list.team("volume_stress", Touches::particles, volume_stress<Dim>);
   list.add(std::make_unique<P2G<Dim, P2GFields{.mass = true, .momentum = true, .force = true}>>(
-      BodyForce::at_nodes));
+      model.solver.force, BodyForce::at_nodes));
   list.observe(StepPoint::after_p2g);
   list.team("grid_update with gravity", Touches::grid, grid_update_with_gravity<Dim>);
   list.team("boundary_conditions", Touches::grid, boundary_conditions<Dim>);
@@ -32,7 +32,7 @@ StageList<Dim> implicit_pressure_stages(const Model<Dim>& model) {
   list.observe(StepPoint::after_grid_update);
   list.serial("particle_pressure", particle_pressure<Dim>);
   add_flip_grid_field(list, model);
-  list.serial(g2p_name<moving_and_deforming>(GridVelocity::updated),
+  list.serial(g2p_name<moving_and_deforming>(GridVelocity::updated, model.solver.force),
               [](Model<Dim>& m) { g2p<Dim, moving_and_deforming>(m, GridVelocity::updated); });
   list.serial("J_from_pressure", J_from_pressure<Dim>);
   add_step_end(list, model);

@@ -16,7 +16,7 @@ StageList<Dim> usl_stages(const Model<Dim>& model) {
   list.observe(StepPoint::after_p2g);
   add_grid_update(list);
   add_flip_grid_field(list, model);
-  list.serial(g2p_name<moving_and_deforming>(GridVelocity::updated),
+  list.serial(g2p_name<moving_and_deforming>(GridVelocity::updated, model.solver.force),
               [](Model<Dim>& m) { g2p<Dim, moving_and_deforming>(m, GridVelocity::updated); });
   add_step_end(list, model);
   return list;

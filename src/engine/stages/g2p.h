@@ -152,14 +152,22 @@ void g2p(Model<Dim>& model, GridVelocity deforming) {
       model.kernel);
 }
 
+// What a deformation stage's name adds when the velocity gradient is MLS-MPM's (solver.force mls).
+inline const char* gradient_note(ForceKind force) {
+  return force == ForceKind::mls ? " (MLS-MPM's gradient)" : "";
+}
+
+// The stage's name: its parts, and the velocity field the deformation takes its gradient from.
 template <G2PParts Parts>
-std::string g2p_name(GridVelocity deforming) {
+std::string g2p_name(GridVelocity deforming, ForceKind force) {
   std::string parts;
   if (Parts.velocity) parts += "velocity";
   if (Parts.position) parts += std::string(parts.empty() ? "" : ", ") + "position";
   std::string name = parts.empty() ? "" : "g2p (" + parts + ")";
-  if (Parts.deformation)
-    name += std::string(name.empty() ? "" : " and ") + "deformation update with " + to_string(deforming);
+  if (Parts.deformation) {
+    name += std::string(name.empty() ? "" : " and ") + "deformation update with " + to_string(deforming) +
+            gradient_note(force);
+  }
   return name;
 }
 

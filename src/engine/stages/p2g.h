@@ -22,8 +22,10 @@ enum class BodyForce { scattered, at_nodes };
 template <int Dim, P2GFields Fields>
 class P2G final : public TeamStage<Dim> {
  public:
-  explicit P2G(BodyForce body_force = BodyForce::scattered)
-      : TeamStage<Dim>(name(body_force), Touches::both), body_force_(body_force) {}
+  // `force`: the force form the scene's solver asks for, which only names the stage (the scatter reads
+  // model.solver.force).
+  explicit P2G(ForceKind force = ForceKind::gradient, BodyForce body_force = BodyForce::scattered)
+      : TeamStage<Dim>(name(force, body_force), Touches::both), body_force_(body_force) {}
 
   void prepare(Model<Dim>& model) override { pass_ = model.bins.begin_colored_pass(); }
   void team(Model<Dim>& model, TeamBarrier& barrier) override {
@@ -55,11 +57,12 @@ class P2G final : public TeamStage<Dim> {
   }
 
  private:
-  static std::string name(BodyForce body_force) {
+  static std::string name(ForceKind force_kind, BodyForce body_force) {
     std::string fields;
-    const char* force = body_force == BodyForce::scattered ? "force" : "stress force";
+    std::string force = body_force == BodyForce::at_nodes ? "stress force" : "force";
+    if (force_kind == ForceKind::mls) force = "MLS-MPM " + force;
     for (const auto& [on, field] : {std::pair{Fields.mass, "mass"}, std::pair{Fields.momentum, "momentum"},
-                                    std::pair{Fields.force, force}})
+                                    std::pair{Fields.force, force.c_str()}})
       if (on) fields += std::string(fields.empty() ? "" : ", ") + field;
     return "p2g (" + fields + ")";
   }
