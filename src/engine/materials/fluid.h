@@ -1,8 +1,11 @@
 #pragma once
 // A barotropic fluid: sigma = -P(J) I + s(grad v), the EOS chosen once per run (a variant, never a
 // per-particle branch). Scene: materials.NAME.{density, eos, K, gamma, C, viscosity}.
+#include <cstddef>
 #include <variant>
+#include <vector>
 
+#include "engine/executor/parallel_region.h"
 #include "engine/materials/bulk_viscosity.h"
 #include "engine/materials/incompressible_fluid.h"
 #include "engine/materials/newtonian_viscosity.h"
@@ -18,6 +21,20 @@ inline AnyEos make_eos(const MaterialSpec& spec) {
   if (spec.incompressible()) return IncompressibleFluid{};
   if (spec.eos == EosKind::tait) return TaitEos(spec.K, spec.C);
   return PowerLawEos(spec.K, spec.gamma);
+}
+
+// P(J_p) of every particle's J_p by `eos`, in parallel, into `pressures` (resized to match).
+inline void eos_pressures(const AnyEos& eos, const std::vector<double>& J, std::vector<double>& pressures) {
+  pressures.resize(J.size());
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(J.size());
+  std::visit(
+      [&](const auto& law) {
+        parallel_region([&] {
+#pragma omp for schedule(static)
+          for (std::ptrdiff_t p = 0; p < n; ++p) pressures[p] = law.pressure(J[p]);
+        });
+      },
+      eos);
 }
 
 // V_p sigma_p = J V0 (-P I + 2 mu dev(sym L) + mu_b tr(L) I): the pressure, the Newtonian viscous stress

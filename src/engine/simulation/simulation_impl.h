@@ -5,7 +5,6 @@
 #include <stdexcept>
 
 #include "engine/core/errors.h"
-#include "engine/executor/parallel_region.h"
 #include "engine/scene/scene_limits.h"
 #include "engine/schemes/scheme.h"
 #include "engine/simulation/simulation.h"
@@ -201,10 +200,7 @@ std::vector<std::string> Simulation<Dim>::conform(Particles<Dim>& particles) con
       particles.pressure.clear();
       changes.push_back("pressure: dropped");
     } else {
-      particles.pressure.resize(n);
-      for (std::size_t p = 0; p < n; ++p)
-        particles.pressure[p] =
-            std::visit([&](const auto& eos) { return eos.pressure(particles.J[p]); }, model_.eos);
+      eos_pressures(model_.eos, particles.J, particles.pressure);
       changes.push_back("pressure: added, P(J)");
     }
   }
@@ -234,16 +230,7 @@ void Simulation<Dim>::particle_pressures(std::vector<double>& pressures) const {
     pressures = particles.pressure;
     return;
   }
-  pressures.resize(particles.size());
-  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pressures.size());
-  std::visit(
-      [&](const auto& eos) {
-        parallel_region([&] {
-#pragma omp for schedule(static)
-          for (std::ptrdiff_t p = 0; p < n; ++p) pressures[p] = eos.pressure(particles.J[p]);
-        });
-      },
-      model_.eos);
+  eos_pressures(model_.eos, particles.J, pressures);
 }
 
 template <class T>

@@ -3,7 +3,6 @@
 // nodal basis and back, P_i = sum_p w_ip m_p P_p / m_i, then P_p <- sum_i w_ip P_i; the stress of the step
 // takes the smoothed pressure (stages/volume_stress.h). Needs the step's nodal mass.
 #include "engine/boundary/symmetry_planes.h"
-#include "engine/executor/parallel_region.h"
 #include "engine/simulation/model.h"
 #include "engine/transfers/g2p.h"
 #include "engine/transfers/p2g.h"
@@ -14,15 +13,7 @@ template <int Dim>
 void nodal_pressure_smoothing(Model<Dim>& model) {
   Grid<Dim>& grid = model.grid;
   const Particles<Dim>& particles = model.particles;
-  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(particles.size());
-  std::visit(
-      [&](const auto& eos) {
-        parallel_region([&] {
-#pragma omp for schedule(static)
-          for (std::ptrdiff_t p = 0; p < n; ++p) model.pressure[p] = eos.pressure(particles.J[p]);
-        });
-      },
-      model.eos);
+  eos_pressures(model.eos, particles.J, model.pressure);
   std::visit(
       [&](const auto& kernel) {
         p2g_mass_weighted(kernel, particles, model.pressure, model.bins, grid, grid.scalar);
